@@ -1,0 +1,5 @@
+import sys
+
+from wectune.cli import main
+
+sys.exit(main())

@@ -1,0 +1,30 @@
+"""The ``wectune`` command line: a thin layer over the library.
+
+Each pipeline area registers its commands from its own module here. User mistakes
+(:class:`wectune.errors.WectuneError`) are printed as one line on stderr with exit code 2 and no
+traceback; anything else is a bug and keeps its traceback.
+"""
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from wectune.cli import estimate_cmd, hydro_cmd, simulate_cmd, study_cmd, sweep_cmd, waves_cmd
+from wectune.cli._common import run_app
+
+app = typer.Typer(
+    name="wectune",
+    help="Tune a wave energy converter's PTO to the estimated wave frequency.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+for _module in (hydro_cmd, waves_cmd, simulate_cmd, estimate_cmd, study_cmd, sweep_cmd):
+    _module.register(app)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``wectune`` script."""
+    return run_app(app, sys.argv[1:] if argv is None else argv)

@@ -1,0 +1,64 @@
+"""Helpers shared by the CLI commands: error reporting, JSON output."""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from typing import Any
+
+import click
+import numpy as np
+import typer
+
+from wectune.errors import WectuneError
+
+#: Exit code for user mistakes (bad file, bad option value, bad configuration).
+EXIT_USER_ERROR = 2
+
+
+def fail(message: str) -> None:
+    """Report a user mistake and exit with code 2 (no traceback)."""
+    typer.echo(f"wectune: error: {message}", err=True)
+    raise typer.Exit(EXIT_USER_ERROR)
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [_jsonable(v) for v in value.tolist()]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None  # JSON has no NaN/inf; null means "not available"
+    return value
+
+
+def print_json(payload: dict) -> None:
+    """Print ``payload`` as JSON on stdout (numpy scalars converted, NaN/inf as null)."""
+    sys.stdout.write(json.dumps(_jsonable(payload), indent=2) + "\n")
+
+
+def run_app(app: typer.Typer, argv: list[str]) -> int:
+    """Run the Typer app, mapping user errors to exit code 2 without a traceback."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except WectuneError as exc:
+        typer.echo(f"wectune: error: {exc}", err=True)
+        return EXIT_USER_ERROR
+    except click.exceptions.UsageError as exc:  # bad option or argument
+        exc.show()
+        return EXIT_USER_ERROR
+    except click.exceptions.Abort:
+        typer.echo("wectune: aborted", err=True)
+        return 130
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code or 0)
+    except KeyboardInterrupt:
+        typer.echo("wectune: interrupted", err=True)
+        return 130
+    return 0

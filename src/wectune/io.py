@@ -1,0 +1,52 @@
+"""Atomic file output: nothing the user has is ever left half-written.
+
+Every output file is written to a temporary file in the same folder and moved into place with
+:func:`os.replace`, which is atomic on POSIX. A crash or Ctrl-C leaves either the old file or
+the new one, never a truncated mix.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+from typing import Iterator
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success move it onto ``path``.
+
+    On any exception (including KeyboardInterrupt) the temporary file is removed and ``path``
+    is untouched.
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp_path.unlink()
+        raise
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (UTF-8)."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+
+
+def write_netcdf_atomic(dataset, path: str | os.PathLike, **kwargs) -> None:
+    """Write an xarray Dataset to netCDF atomically."""
+    with atomic_path(path) as tmp:
+        dataset.to_netcdf(tmp, **kwargs)
