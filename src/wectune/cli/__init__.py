@@ -21,6 +21,14 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+@app.command("version")
+def version() -> None:
+    """Print the wectune version."""
+    from wectune import __version__
+
+    typer.echo(__version__)
+
+
 for _module in (hydro_cmd, waves_cmd, simulate_cmd, estimate_cmd, study_cmd, sweep_cmd):
     _module.register(app)
 
