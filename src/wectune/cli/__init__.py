@@ -21,6 +21,11 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+@app.callback()
+def _root() -> None:
+    """Tune a wave energy converter's PTO to the estimated wave frequency."""
+
+
 @app.command("version")
 def version() -> None:
     """Print the wectune version."""

@@ -6,7 +6,6 @@ import math
 import sys
 from typing import Any
 
-import click
 import numpy as np
 import typer
 
@@ -42,22 +41,19 @@ def print_json(payload: dict) -> None:
 
 
 def run_app(app: typer.Typer, argv: list[str]) -> int:
-    """Run the Typer app, mapping user errors to exit code 2 without a traceback."""
+    """Run the Typer app, mapping user errors to exit code 2 without a traceback.
+
+    Click's standalone mode already reports usage errors (exit 2) and Ctrl-C; wectune's own
+    :class:`WectuneError` is caught here.
+    """
     try:
-        app(args=argv, standalone_mode=False)
+        app(args=argv, prog_name="wectune")
+    except SystemExit as exc:
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
     except WectuneError as exc:
         typer.echo(f"wectune: error: {exc}", err=True)
         return EXIT_USER_ERROR
-    except click.exceptions.UsageError as exc:  # bad option or argument
-        exc.show()
-        return EXIT_USER_ERROR
-    except click.exceptions.Abort:
-        typer.echo("wectune: aborted", err=True)
-        return 130
-    except typer.Exit as exc:
-        return int(exc.exit_code or 0)
-    except click.exceptions.Exit as exc:
-        return int(exc.exit_code or 0)
     except KeyboardInterrupt:
         typer.echo("wectune: interrupted", err=True)
         return 130
