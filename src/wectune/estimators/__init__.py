@@ -13,8 +13,10 @@ from typing import Any
 from wectune.errors import ParameterError
 from wectune.estimators._common import parameters, summarise
 from wectune.estimators.ekf import EKFConfig, EKFEstimator
+from wectune.estimators.fll import FLLConfig, FLLEstimator
+from wectune.estimators.hht import HHTConfig, HHTEstimator, hilbert_spectrum
 
-ESTIMATORS: dict[str, type] = {"ekf": EKFEstimator}
+ESTIMATORS: dict[str, type] = {"ekf": EKFEstimator, "fll": FLLEstimator, "hht": HHTEstimator}
 
 
 def make_estimator(name: str, **params: Any):
@@ -38,5 +40,6 @@ def make_estimator(name: str, **params: Any):
                              f"parameters are {valid}") from None
 
 
-__all__ = ["make_estimator", "EKFEstimator", "EKFConfig", "ESTIMATORS", "parameters",
+__all__ = ["make_estimator", "EKFEstimator", "EKFConfig", "FLLEstimator", "FLLConfig",
+           "HHTEstimator", "HHTConfig", "hilbert_spectrum", "ESTIMATORS", "parameters",
            "summarise"]
