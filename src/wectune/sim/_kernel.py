@@ -1,0 +1,197 @@
+"""The compiled step loop of the Cummins integrator.
+
+State ``s = [x, ẋ, z]`` (heave position, velocity, radiation states). The linear part
+(body, hydrostatics, radiation state-space) is discretised exactly for an input force that is
+linear between samples (first-order hold, FOH):
+
+    s[k+1] = Φ s[k] + Γ0 u[k] + Γ1 u[k+1],     u = fe + fp.
+
+The PTO force at the new sample, ``fp[k+1] = fp(s[k+1])``, depends on the new state, so each
+step solves that scalar equation exactly instead of using the previous step's force (which
+would be one step late and cost an order of accuracy). With ``w = Φ s[k] + Γ0 u[k] + Γ1 fe[k+1]``
+the new state is ``s[k+1] = w + Γ1 q`` with ``q = fp[k+1]``; each PTO term
+``sat(−Bp ẋ)`` and ``sat(−Sp x)`` is piecewise linear in ``q`` and the equation has one root,
+found by trying the unsaturated case first and then the saturated ones.
+
+Energies are integrated with the trapezoidal rule on the same samples (second order, like the
+FOH treatment of the PTO force).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: Indices of the accumulator array returned by :func:`run`.
+ACC_E_ABSORBED = 0      # ∫ −f_damping ẋ dt, J
+ACC_E_REACTIVE = 1      # ∫ −f_spring ẋ dt (net), J
+ACC_E_REACTIVE_GROSS = 2  # ∫ |f_spring ẋ| dt, J
+ACC_E_EXCITATION = 3    # ∫ fe ẋ dt, J
+ACC_E_RADIATED = 4      # ∫ (C z) ẋ dt, J
+ACC_MAX_POWER = 5       # max |fp ẋ|, W
+ACC_MAX_FORCE = 6       # max |fp|, N
+ACC_MAX_X = 7           # max |x|, m
+ACC_MAX_V = 8           # max |ẋ|, m/s
+ACC_N_SAT_DAMPING = 9   # samples where the damping term is saturated
+ACC_N_SAT_SPRING = 10   # samples where the spring term is saturated
+N_ACC = 11
+
+STATUS_OK = 0
+STATUS_DIVERGED = 1
+
+
+@njit(cache=True)
+def _sat(f, fmax):
+    if f > fmax:
+        return fmax
+    if f < -fmax:
+        return -fmax
+    return f
+
+
+@njit(cache=True)
+def _solve_pto(wx, wv, gx, gv, bp, sp, fmax):
+    """Root q of q = sat(−bp (wv + gv q)) + sat(−sp (wx + gx q)); returns (q, fd, fs)."""
+    # Mode 0: term linear; +1 / −1: term saturated at +fmax / −fmax.
+    for md in (0, 1, -1):
+        for ms in (0, 1, -1):
+            den = 1.0
+            rhs = 0.0
+            if md == 0:
+                den += bp * gv
+                rhs -= bp * wv
+            else:
+                rhs += md * fmax
+            if ms == 0:
+                den += sp * gx
+                rhs -= sp * wx
+            else:
+                rhs += ms * fmax
+            q = rhs / den
+            fd_lin = -bp * (wv + gv * q)
+            fs_lin = -sp * (wx + gx * q)
+            tol = 1e-9 * fmax
+            ok_d = (abs(fd_lin) <= fmax + tol) if md == 0 else (md * fd_lin >= fmax - tol)
+            ok_s = (abs(fs_lin) <= fmax + tol) if ms == 0 else (ms * fs_lin >= fmax - tol)
+            if ok_d and ok_s:
+                fd = _sat(fd_lin, fmax) if md == 0 else md * fmax
+                fs = _sat(fs_lin, fmax) if ms == 0 else ms * fmax
+                return fd + fs, fd, fs
+    # Unreachable for a monotone equation; a fixed-point pass keeps the loop safe regardless.
+    q = 0.0
+    fd = 0.0
+    fs = 0.0
+    for _ in range(50):
+        fd = _sat(-bp * (wv + gv * q), fmax)
+        fs = _sat(-sp * (wx + gx * q), fmax)
+        q = fd + fs
+    return q, fd, fs
+
+
+@njit(cache=True)
+def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
+    """Integrate the Cummins equation with a PTO from rest.
+
+    Parameters
+    ----------
+    phi : (n, n) float64
+        State transition matrix exp(A dt).
+    g0, g1 : (n,) float64
+        FOH input vectors for u[k] and u[k+1] (input in N).
+    c_rad : (n,) float64
+        Row giving the convolution term C z from the full state (zeros on x, ẋ).
+    fe : (N,) float64
+        Excitation force at the samples, N.
+    bp, sp : (N,) float64
+        PTO damping (N s/m) and stiffness (N/m) at the samples.
+    dt : float
+        Time step, s (only for the energy quadrature; Φ, Γ0, Γ1 already contain it).
+    fmax : float
+        Saturation of each PTO term, N (``inf`` for none).
+    x_limit : float
+        |x| above which the run is declared diverged, m.
+    ts_out : (6, N) or (6, 0) float64
+        If it has N columns, filled with x, ẋ, f_damping, f_spring, cumulative absorbed
+        energy and cumulative net reactive energy.
+
+    Returns
+    -------
+    status : int
+        STATUS_OK or STATUS_DIVERGED.
+    n_done : int
+        Number of samples integrated (N when OK).
+    acc : (N_ACC,) float64
+        Accumulated energies and extrema (see the ACC_* indices).
+    state : (n,) float64
+        The last state integrated.
+    """
+    n = phi.shape[0]
+    N = fe.shape[0]
+    want_ts = ts_out.shape[1] == N
+    s = np.zeros(n)
+    w = np.zeros(n)
+    acc = np.zeros(N_ACC)
+    # Sample 0: at rest, the PTO force is zero.
+    fd = 0.0
+    fs = 0.0
+    u = fe[0]
+    p_d = 0.0
+    p_s = 0.0
+    p_e = 0.0
+    p_r = 0.0
+    if want_ts:
+        for j in range(6):
+            ts_out[j, 0] = 0.0
+    dt_half = 0.5 * dt
+    for k in range(N - 1):
+        fe1 = fe[k + 1]
+        for i in range(n):
+            acc_i = g0[i] * u + g1[i] * fe1
+            for j in range(n):
+                acc_i += phi[i, j] * s[j]
+            w[i] = acc_i
+        q, fd, fs = _solve_pto(w[0], w[1], g1[0], g1[1], bp[k + 1], sp[k + 1], fmax)
+        for i in range(n):
+            s[i] = w[i] + g1[i] * q
+        x = s[0]
+        v = s[1]
+        if not (abs(x) <= x_limit and np.isfinite(v)):
+            return STATUS_DIVERGED, k + 1, acc, s
+        u = fe1 + q
+        conv = 0.0
+        for i in range(2, n):
+            conv += c_rad[i] * s[i]
+        p_d1 = -fd * v
+        p_s1 = -fs * v
+        p_e1 = fe1 * v
+        p_r1 = conv * v
+        acc[ACC_E_ABSORBED] += dt_half * (p_d + p_d1)
+        acc[ACC_E_REACTIVE] += dt_half * (p_s + p_s1)
+        acc[ACC_E_REACTIVE_GROSS] += dt_half * (abs(p_s) + abs(p_s1))
+        acc[ACC_E_EXCITATION] += dt_half * (p_e + p_e1)
+        acc[ACC_E_RADIATED] += dt_half * (p_r + p_r1)
+        p_d = p_d1
+        p_s = p_s1
+        p_e = p_e1
+        p_r = p_r1
+        pw = abs(p_d1 + p_s1)
+        if pw > acc[ACC_MAX_POWER]:
+            acc[ACC_MAX_POWER] = pw
+        f = abs(q)
+        if f > acc[ACC_MAX_FORCE]:
+            acc[ACC_MAX_FORCE] = f
+        if abs(x) > acc[ACC_MAX_X]:
+            acc[ACC_MAX_X] = abs(x)
+        if abs(v) > acc[ACC_MAX_V]:
+            acc[ACC_MAX_V] = abs(v)
+        if abs(fd) >= fmax:
+            acc[ACC_N_SAT_DAMPING] += 1.0
+        if abs(fs) >= fmax:
+            acc[ACC_N_SAT_SPRING] += 1.0
+        if want_ts:
+            ts_out[0, k + 1] = x
+            ts_out[1, k + 1] = v
+            ts_out[2, k + 1] = fd
+            ts_out[3, k + 1] = fs
+            ts_out[4, k + 1] = acc[ACC_E_ABSORBED]
+            ts_out[5, k + 1] = acc[ACC_E_REACTIVE]
+    return STATUS_OK, N, acc, s
