@@ -1,8 +1,88 @@
-"""CLI commands of the hydro area (registered on the main app)."""
+"""CLI commands of the hydro area: ``wectune hydro`` (BEM) and ``wectune info``."""
 from __future__ import annotations
 
+import math
+import sys
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
 import typer
+
+from wectune.cli._common import fail, print_json
+
+
+def _hydro(
+    output: Path = typer.Option(..., "-o", "--output", help="netCDF file to write."),
+    radius: float = typer.Option(5.0, "--radius", help="Cylinder radius, m."),
+    draught: float = typer.Option(4.0, "--draught", help="Draught, m."),
+    mass: float = typer.Option(3.2e5, "--mass", help="Body mass, kg."),
+    water_depth: float = typer.Option(math.inf, "--water-depth",
+                                      help="Water depth, m (default: deep water)."),
+    omega_min: float = typer.Option(0.02, "--omega-min", help="Lowest frequency, rad/s."),
+    omega_max: float = typer.Option(4.0, "--omega-max", help="Highest frequency, rad/s."),
+    n_omega: int = typer.Option(200, "--n-omega", help="Number of frequencies (uniform grid)."),
+    panel_size: float = typer.Option(0.25, "--panel-size",
+                                     help="Mesh resolution: panel size, m."),
+    lid: bool = typer.Option(True, "--lid/--no-lid",
+                             help="Interior lid for irregular-frequency removal."),
+    rho: float = typer.Option(1025.0, "--rho", help="Water density, kg/m^3."),
+    g: float = typer.Option(9.81, "--g", help="Gravity, m/s^2."),
+    json_out: bool = typer.Option(False, "--json", help="Print the database summary as JSON."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar."),
+) -> None:
+    """Compute the heave database of a truncated vertical cylinder with Capytaine."""
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeElapsedColumn, TimeRemainingColumn)
+
+    from wectune.hydro.bem import CylinderSpec, compute_database
+
+    if not (0 < omega_min < omega_max) or not math.isfinite(omega_max):
+        fail(f"--omega-min/--omega-max must satisfy 0 < min < max < inf, got "
+             f"{omega_min!r}, {omega_max!r}")
+    if n_omega < 2:
+        fail(f"--n-omega must be at least 2, got {n_omega}")
+    spec = CylinderSpec(radius_m=radius, draught_m=draught, mass_kg=mass,
+                        water_depth_m=water_depth, panel_size_m=panel_size, lid=lid,
+                        rho_kg_m3=rho, g_m_s2=g)
+    spec.validate()
+    grid = np.linspace(omega_min, omega_max, n_omega)
+    with Progress(TextColumn("BEM solves"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TimeRemainingColumn(),
+                  disable=not progress, transient=False,
+                  console=None) as bar:
+        task = bar.add_task("bem", total=2 * n_omega + 1)
+        db = compute_database(spec, grid,
+                              progress=lambda done, total: bar.update(task, completed=done))
+    db.save(output)
+    summary = db.summary()
+    summary["source"] = str(output)
+    if json_out:
+        print_json(summary)
+    else:
+        typer.echo(f"wrote {output}: natural frequency {summary['natural_frequency_rad_s']:.4f} "
+                   f"rad/s, {n_omega} frequencies {omega_min:g}..{omega_max:g} rad/s", err=True)
+
+
+def _info(
+    hydro: Optional[Path] = typer.Option(None, "--hydro",
+                                         help="Database netCDF (default: the shipped one)."),
+    json_out: bool = typer.Option(False, "--json", help="Print as JSON."),
+) -> None:
+    """Summarise a hydrodynamic database (natural frequency, stiffness, A_inf, grid)."""
+    from wectune.hydro import load_database
+
+    db = load_database(hydro)
+    summary = db.summary()
+    summary["source"] = str(hydro) if hydro is not None else "shipped:" + Path(db.source).name
+    if json_out:
+        print_json(summary)
+        return
+    for key, value in summary.items():
+        typer.echo(f"{key:32s} {value}")
 
 
 def register(app: typer.Typer) -> None:
     """Add this area's commands to app."""
+    app.command("hydro")(_hydro)
+    app.command("info")(_info)

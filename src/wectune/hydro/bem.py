@@ -91,7 +91,7 @@ def make_body(spec: CylinderSpec):
     lid = None
     if spec.lid:
         lid = cpt.mesh_disk(radius=spec.radius_m, center=(0.0, 0.0, spec.lid_z_m),
-                            normal=(0.0, 0.0, 1.0), resolution=(nr, ntheta),
+                            normal=(0.0, 0.0, -1.0), resolution=(nr, ntheta),
                             axial_symmetry=True, name="lid")
     return cpt.FloatingBody(mesh=hull, lid_mesh=lid, dofs=cpt.rigid_body_dofs(only=[DOF]),
                             center_of_mass=(0.0, 0.0, -spec.draught_m / 2),

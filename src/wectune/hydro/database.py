@@ -436,6 +436,7 @@ class HydroDatabase:
             "radius_m": self.radius_m,
             "draught_m": self.draught_m,
             "water_depth_m": self.water_depth_m,
+            "deep_water": bool(math.isinf(self.water_depth_m)),
             "rho_kg_m3": self.rho_kg_m3,
             "g_m_s2": self.g_m_s2,
             "omega_min": self.omega_min,
@@ -515,6 +516,8 @@ def save_dataset(ds: xr.Dataset, path: str | os.PathLike) -> None:
                 if dim in out.coords}
     with atomic_path(path) as tmp:
         out.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
+        # mkstemp creates 0600 files; a database is meant to be shared.
+        os.chmod(tmp, 0o644)
 
 
 def shipped_database_path() -> Path:
