@@ -1,8 +1,92 @@
-"""CLI commands of the study area (registered on the main app)."""
+"""CLI of the study area: ``wectune study``, the main job (``make study`` runs it)."""
 from __future__ import annotations
 
+from pathlib import Path
+from typing import List, Optional
+
 import typer
+
+from wectune.cli._common import fail, print_json
+
+
+def _study(
+    config: Optional[Path] = typer.Argument(
+        None, help="Study configuration (TOML). Default: the shipped reference study."),
+    out: Path = typer.Option(Path("study-output"), "--out", "-o",
+                             help="Output folder. If it already holds results, the run goes "
+                                  "to a new folder beside it (see --overwrite)."),
+    records: Optional[List[str]] = typer.Option(
+        None, "--records", help="Run on these records instead of the configuration's: a "
+                                "file, a folder, a quoted glob or a builtin spec (repeat the "
+                                "option for several)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j",
+                                       help="Worker processes (default: all cores)."),
+    json_out: bool = typer.Option(False, "--json",
+                                  help="Print a JSON summary and the output paths."),
+    init: bool = typer.Option(False, "--init",
+                              help="Write the default configuration to CONFIG (default "
+                                   "study.toml) for editing, and stop."),
+    overwrite: bool = typer.Option(False, "--overwrite",
+                                   help="Replace a previous run in --out (once this run is "
+                                        "complete)."),
+    cache: bool = typer.Option(True, "--cache/--no-cache",
+                               help="Reuse per-record results of earlier identical runs."),
+    progress: bool = typer.Option(True, "--progress/--no-progress",
+                                  help="Show a progress bar on stderr."),
+) -> None:
+    """Run the study: every sea state × estimator × controller × constraint, with results.nc,
+    CSV tables, figures and a self-contained report.html."""
+    from wectune.study.config import default_config, default_config_text, load_config
+
+    if init:
+        _init(config or Path("study.toml"))
+        return
+    if jobs is not None and jobs < 1:
+        fail(f"--jobs must be >= 1, got {jobs}")
+    if config is None:
+        cfg, text = default_config(), default_config_text()
+    else:
+        cfg, text = load_config(config), _read(config)
+    if records:
+        cfg = cfg.with_records(list(records))
+    from wectune.study.study import run_study
+
+    result = run_study(cfg, out, jobs=jobs, use_cache=cache, overwrite=overwrite,
+                       progress=progress and not json_out, config_text=text)
+    if result.note:
+        typer.echo(f"wectune: note: {result.note}", err=True)
+    for s in result.skipped:
+        typer.echo(f"wectune: record not used: {s['record']}: {s['reason']}", err=True)
+    if json_out:
+        print_json({"folder": str(result.folder), "paths": result.paths,
+                    "elapsed_s": result.elapsed_s, "sea_states": result.summary,
+                    "claims": [{k: c[k] for k in ("key", "verdict", "measured")}
+                               for c in result.claims],
+                    "skipped_records": result.skipped})
+        return
+    verdicts = ", ".join(f"{c['key']}: {c['verdict']}" for c in result.claims)
+    typer.echo(f"study written to {result.folder} in {result.elapsed_s:.1f} s")
+    typer.echo(f"report: {result.paths.get('report', '(not written)')}")
+    typer.echo(f"claims: {verdicts}")
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as exc:  # load_config already reported a missing file
+        fail(f"{path}: cannot read: {exc}")
+
+
+def _init(path: Path) -> None:
+    from wectune.io import write_text_atomic
+    from wectune.study.config import default_config_text
+
+    if path.exists():
+        fail(f"{path}: already exists; not overwriting it (give another file name)")
+    write_text_atomic(path, default_config_text())
+    typer.echo(f"wrote the default study configuration to {path}")
 
 
 def register(app: typer.Typer) -> None:
     """Add this area's commands to app."""
+    app.command("study")(_study)

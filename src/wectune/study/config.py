@@ -1,0 +1,529 @@
+"""Study configuration: a TOML file, validated strictly.
+
+A study is the cross product sea state × estimator × controller × constraint. The configuration
+lists each axis, the hydrodynamic database, the simulation time step and the outputs. Every key
+is checked: an unknown key, a value of the wrong type or an impossible value raises
+:class:`~wectune.errors.ConfigError` naming the file and the key (e.g. ``estimators[2].method``).
+
+The shipped default (``wectune study --init`` writes it) reproduces the reference study: the
+two-wave case and the S1–S6 stand-ins × {EKF, FLL, HHT, constant at ωe} × {passive, reactive} ×
+{unconstrained, 500 kN}.
+
+Relative paths inside a configuration file are resolved against the file's folder.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from wectune.errors import ConfigError
+
+#: Estimation methods a study can use; "constant" tunes at a fixed frequency of the record.
+ESTIMATION_METHODS = ("ekf", "fll", "hht", "constant")
+#: Frequencies of a record a constant-tuned baseline can use (keys of sea_state_statistics).
+CONSTANT_TARGETS = ("omega_p", "omega_e", "omega_1", "force_omega_e", "force_omega_1")
+CONTROLLERS = ("passive", "reactive")
+SHIPPED_DATABASE = "shipped"
+DEFAULT_CONFIG_RESOURCE = "study_default.toml"
+
+
+@dataclass(frozen=True)
+class EstimatorSpec:
+    """One entry of the estimator axis.
+
+    Attributes
+    ----------
+    name : str
+        Label on the ``estimator`` coordinate (e.g. ``"EKF"``).
+    method : str
+        ``"ekf"``, ``"fll"``, ``"hht"`` or ``"constant"``.
+    params : dict
+        Keyword arguments of :func:`wectune.estimators.make_estimator` (empty: its defaults).
+    at : str or None
+        For ``constant``: which frequency of the record to tune at (one of
+        :data:`CONSTANT_TARGETS`), unless ``value_rad_s`` is given.
+    value_rad_s : float or None
+        For ``constant``: a fixed frequency, rad/s.
+    """
+
+    name: str
+    method: str
+    params: dict = field(default_factory=dict)
+    at: str | None = None
+    value_rad_s: float | None = None
+
+
+@dataclass(frozen=True)
+class ConstraintSpec:
+    """One entry of the constraint axis: ``fmax_N`` None means unconstrained (N)."""
+
+    name: str
+    fmax_N: float | None
+
+
+@dataclass(frozen=True)
+class RecordsSpec:
+    """Which sea records the study runs on.
+
+    Attributes
+    ----------
+    specs : tuple of str
+        Record arguments as :func:`wectune.waves.load_record` takes them (``builtin:S1``,
+        ``regular:H=2,T=8``, a file path, ``path#block=N``).
+    paths : tuple of str
+        Files or folders of buoy records; each file is split into blocks of
+        ``block_length_s`` and each block is a sea state.
+    pattern : str
+        File-name pattern (glob) for files inside folders.
+    block_length_s : float
+        Block length for long files, s.
+    max_records : int or None
+        Keep at most this many records (in order), None for all.
+    """
+
+    specs: tuple[str, ...] = ()
+    paths: tuple[str, ...] = ()
+    pattern: str = "*"
+    block_length_s: float = 1800.0
+    max_records: int | None = None
+
+
+@dataclass(frozen=True)
+class OutputsSpec:
+    """What the study writes besides ``results.nc``.
+
+    Attributes
+    ----------
+    tables, figures, report : bool
+        Write the CSV tables, the PNG figures, ``report.html``.
+    figure_sea_states : tuple of str
+        Sea states shown in the per-record figures (estimates, Hilbert spectrum, time series,
+        cumulative energy); empty: the first two sea states that are not the two-wave case.
+    two_wave : str
+        Label of the two-wave sea state for its figure (skipped when absent from the study).
+    timeseries_window_s : tuple of float
+        (start, length) of the time-series figure window, s.
+    """
+
+    tables: bool = True
+    figures: bool = True
+    report: bool = True
+    figure_sea_states: tuple[str, ...] = ()
+    two_wave: str = "two-wave"
+    timeseries_window_s: tuple[float, float] = (600.0, 120.0)
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """A validated study configuration (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        Study name (report title).
+    dt_s : float
+        Simulation time step, s.
+    database : str
+        ``"shipped"`` or the path of a hydrodynamic database (netCDF).
+    radiation_rel_tol : float
+        Relative kernel-fit tolerance of the radiation state-space.
+    mean_after_s : float
+        Estimates before this time are left out of the mean estimated frequency, s.
+    records, estimators, controllers, constraints, outputs
+        The study's axes and outputs.
+    source : str
+        Where the configuration came from (file path or ``"default"``); not part of the hash.
+    """
+
+    name: str
+    dt_s: float
+    database: str
+    radiation_rel_tol: float
+    mean_after_s: float
+    records: RecordsSpec
+    estimators: tuple[EstimatorSpec, ...]
+    controllers: tuple[str, ...]
+    constraints: tuple[ConstraintSpec, ...]
+    outputs: OutputsSpec
+    source: str = "default"
+
+    def to_dict(self) -> dict:
+        """Plain-data form (JSON-able; ``fmax_N`` None for unconstrained)."""
+        data = asdict(self)
+        data.pop("source")
+        return data
+
+    def computation_dict(self) -> dict:
+        """The part of the configuration that determines a record's numbers (cache key)."""
+        data = self.to_dict()
+        data.pop("outputs")
+        data.pop("name")
+        data["records"] = {"block_length_s": self.records.block_length_s}
+        return data
+
+    def content_hash(self) -> str:
+        """sha256 of the configuration (outputs and name excluded: they change no number)."""
+        text = json.dumps(self.computation_dict(), sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def with_records(self, paths: list[str]) -> "StudyConfig":
+        """Copy of this configuration running on ``paths`` (record specs, files, folders)."""
+        specs = tuple(p for p in paths if _is_spec(p))
+        files = tuple(p for p in paths if not _is_spec(p))
+        records = RecordsSpec(specs=specs, paths=files, pattern=self.records.pattern,
+                              block_length_s=self.records.block_length_s, max_records=None)
+        return _replace(self, records=records)
+
+
+def _replace(cfg: StudyConfig, **changes) -> StudyConfig:
+    data = {k: getattr(cfg, k) for k in cfg.__dataclass_fields__}
+    data.update(changes)
+    return StudyConfig(**data)
+
+
+def _is_spec(text: str) -> bool:
+    return text.startswith(("builtin:", "regular:"))
+
+
+# ---------------------------------------------------------------------------------------------
+# validation helpers: each names the key and the file
+
+
+class _Checker:
+    """Typed access to a TOML table that names the file and key in every error."""
+
+    def __init__(self, table: dict, where: str, origin: str):
+        self.table = table
+        self.where = where
+        self.origin = origin
+        self.used: set[str] = set()
+
+    def key(self, name: str) -> str:
+        return f"{self.where}.{name}" if self.where else name
+
+    def error(self, name: str, problem: str) -> ConfigError:
+        return ConfigError(f"{self.origin}: key '{self.key(name)}': {problem}")
+
+    def get(self, name: str, kind, default=..., *, allow=None):
+        self.used.add(name)
+        if name not in self.table:
+            if default is ...:
+                raise self.error(name, "is required")
+            return default
+        value = self.table[name]
+        if allow is not None and value in allow:
+            return value
+        if not _is_kind(value, kind):
+            raise self.error(name, f"must be {_kind_name(kind)}, got {_describe(value)}")
+        return float(value) if kind is float else value
+
+    def positive(self, name: str, default=..., *, upper: float | None = None) -> float:
+        value = self.get(name, float, default)
+        if not math.isfinite(value) or value <= 0:
+            raise self.error(name, f"must be a positive finite number, got {value!r}")
+        if upper is not None and value > upper:
+            raise self.error(name, f"must be at most {upper:g}, got {value!r}")
+        return value
+
+    def strings(self, name: str, default=...) -> tuple[str, ...]:
+        value = self.get(name, list, default)
+        for i, item in enumerate(value):
+            if not isinstance(item, str) or not item.strip():
+                raise self.error(f"{name}[{i}]", f"must be a non-empty string, got "
+                                                 f"{_describe(item)}")
+        return tuple(value)
+
+    def finish(self) -> None:
+        unknown = sorted(set(self.table) - self.used)
+        if unknown:
+            known = ", ".join(sorted(self.used))
+            raise self.error(unknown[0], f"unknown key (known keys here: {known})")
+
+
+def _is_kind(value, kind) -> bool:
+    if kind is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, kind)
+
+
+def _kind_name(kind) -> str:
+    return {float: "a number", int: "an integer", str: "a string", bool: "true or false",
+            list: "an array", dict: "a table"}[kind]
+
+
+def _describe(value) -> str:
+    kind = {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
+    return f"{kind} ({value!r})" if not isinstance(value, (list, dict)) else kind
+
+
+# ---------------------------------------------------------------------------------------------
+# sections
+
+
+def _parse_study(table: dict, origin: str) -> dict:
+    c = _Checker(table, "study", origin)
+    out = {
+        "name": c.get("name", str, "wectune study"),
+        "dt_s": c.positive("dt_s", 0.1, upper=1.0),
+        "database": c.get("database", str, SHIPPED_DATABASE),
+        "radiation_rel_tol": c.positive("radiation_rel_tol", 0.01, upper=0.5),
+        "mean_after_s": c.get("mean_after_s", float, 60.0),
+    }
+    if not math.isfinite(out["mean_after_s"]) or out["mean_after_s"] < 0:
+        raise c.error("mean_after_s", f"must be >= 0 s, got {out['mean_after_s']!r}")
+    c.finish()
+    return out
+
+
+def _parse_records(table: dict, origin: str, base: Path | None) -> RecordsSpec:
+    c = _Checker(table, "records", origin)
+    specs = c.strings("specs", [])
+    paths = c.strings("paths", [])
+    pattern = c.get("pattern", str, "*")
+    block = c.positive("block_length_s", 1800.0)
+    max_records = c.get("max_records", int, None)
+    if max_records is not None and max_records < 1:
+        raise c.error("max_records", f"must be a positive integer, got {max_records!r}")
+    c.finish()
+    if not specs and not paths:
+        raise c.error("specs", "no records: give at least one entry in 'specs' or 'paths'")
+    if base is not None:
+        specs = tuple(s if _is_spec(s) else _resolve_spec(s, base) for s in specs)
+        paths = tuple(str((base / p).resolve()) if not Path(p).is_absolute() else p
+                      for p in paths)
+    return RecordsSpec(specs=specs, paths=paths, pattern=pattern, block_length_s=block,
+                       max_records=max_records)
+
+
+def _resolve_spec(spec: str, base: Path) -> str:
+    path, sep, rest = spec.partition("#")
+    if not Path(path).is_absolute():
+        path = str((base / path).resolve())
+    return path + sep + rest
+
+
+def _parse_estimators(items, origin: str) -> tuple[EstimatorSpec, ...]:
+    if not isinstance(items, list) or not all(isinstance(t, dict) for t in items):
+        raise ConfigError(f"{origin}: key 'estimators': must be an array of tables "
+                          "([[estimators]] entries)")
+    if not items:
+        raise ConfigError(f"{origin}: key 'estimators': at least one estimator is required")
+    out = []
+    for i, table in enumerate(items):
+        c = _Checker(table, f"estimators[{i}]", origin)
+        name = c.get("name", str)
+        method = c.get("method", str)
+        if method not in ESTIMATION_METHODS:
+            raise c.error("method", f"must be one of {', '.join(ESTIMATION_METHODS)}, "
+                                    f"got {method!r}")
+        params = dict(c.get("params", dict, {}))
+        at = c.get("at", str, None)
+        value = c.get("value_rad_s", float, None)
+        c.finish()
+        if method == "constant":
+            if params:
+                raise c.error("params", "a constant-tuned baseline takes no parameters "
+                                        "(use 'at' or 'value_rad_s')")
+            if (at is None) == (value is None):
+                raise c.error("at", "a constant-tuned baseline needs exactly one of 'at' "
+                                    f"({', '.join(CONSTANT_TARGETS)}) or 'value_rad_s'")
+            if at is not None and at not in CONSTANT_TARGETS:
+                raise c.error("at", f"must be one of {', '.join(CONSTANT_TARGETS)}, got {at!r}")
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise c.error("value_rad_s", f"must be a positive frequency, got {value!r}")
+        else:
+            if at is not None or value is not None:
+                raise c.error("at" if at is not None else "value_rad_s",
+                              f"only a 'constant' estimator takes this key, not {method!r}")
+            _check_estimator_params(method, params, c)
+        out.append(EstimatorSpec(name=name, method=method, params=params, at=at,
+                                 value_rad_s=value))
+    _unique([e.name for e in out], "estimators", "name", origin)
+    return tuple(out)
+
+
+def _check_estimator_params(method: str, params: dict, c: _Checker) -> None:
+    """Build the estimator once so a bad parameter fails at load time, naming the key."""
+    from wectune.errors import WectuneError
+
+    try:
+        from wectune.estimators import make_estimator
+    except ImportError:  # estimators not importable: parameters are checked when run
+        return
+    try:
+        make_estimator(method, **params)
+    except (WectuneError, TypeError, ValueError) as exc:
+        raise c.error("params", str(exc)) from None
+
+
+def _parse_control(table: dict, origin: str) -> tuple[str, ...]:
+    c = _Checker(table, "control", origin)
+    controllers = c.strings("controllers", list(CONTROLLERS))
+    c.finish()
+    if not controllers:
+        raise c.error("controllers", "at least one controller is required")
+    for i, name in enumerate(controllers):
+        if name not in CONTROLLERS:
+            raise c.error(f"controllers[{i}]", f"must be one of {', '.join(CONTROLLERS)}, "
+                                               f"got {name!r}")
+    _unique(list(controllers), "control.controllers", None, origin)
+    return controllers
+
+
+def _parse_constraints(items, origin: str) -> tuple[ConstraintSpec, ...]:
+    if not isinstance(items, list) or not all(isinstance(t, dict) for t in items) or not items:
+        raise ConfigError(f"{origin}: key 'constraints': must be a non-empty array of tables "
+                          "([[constraints]] entries)")
+    out = []
+    for i, table in enumerate(items):
+        c = _Checker(table, f"constraints[{i}]", origin)
+        name = c.get("name", str)
+        fmax = c.get("fmax_N", float, allow=("none",))
+        c.finish()
+        if fmax == "none":
+            fmax = None
+        elif not (math.isfinite(fmax) and fmax > 0):
+            raise c.error("fmax_N", f"must be a positive force in N or \"none\", got {fmax!r}")
+        out.append(ConstraintSpec(name=name, fmax_N=fmax))
+    _unique([k.name for k in out], "constraints", "name", origin)
+    return tuple(out)
+
+
+def _parse_outputs(table: dict, origin: str) -> OutputsSpec:
+    c = _Checker(table, "outputs", origin)
+    window = c.get("timeseries_window_s", list, [600.0, 120.0])
+    out = OutputsSpec(
+        tables=c.get("tables", bool, True),
+        figures=c.get("figures", bool, True),
+        report=c.get("report", bool, True),
+        figure_sea_states=c.strings("figure_sea_states", []),
+        two_wave=c.get("two_wave", str, "two-wave"),
+        timeseries_window_s=_window(window, c),
+    )
+    c.finish()
+    return out
+
+
+def _window(window: list, c: _Checker) -> tuple[float, float]:
+    if (len(window) != 2 or not all(_is_kind(v, float) for v in window)
+            or window[0] < 0 or window[1] <= 0):
+        raise c.error("timeseries_window_s", f"must be [start_s >= 0, length_s > 0], "
+                                             f"got {window!r}")
+    return (float(window[0]), float(window[1]))
+
+
+def _unique(names: list[str], key: str, sub: str | None, origin: str) -> None:
+    seen = set()
+    for i, name in enumerate(names):
+        if name in seen:
+            where = f"{key}[{i}].{sub}" if sub else f"{key}[{i}]"
+            raise ConfigError(f"{origin}: key '{where}': duplicate name {name!r}")
+        seen.add(name)
+
+
+# ---------------------------------------------------------------------------------------------
+# public API
+
+_TOP_LEVEL = ("study", "records", "estimators", "control", "constraints", "outputs")
+
+
+def parse_config(data: dict, origin: str = "configuration",
+                 base: Path | None = None) -> StudyConfig:
+    """Validate a parsed TOML document and return the :class:`StudyConfig`.
+
+    Parameters
+    ----------
+    data : dict
+        The document as :func:`tomllib.loads` returns it.
+    origin : str
+        Name used in error messages (the file path).
+    base : Path or None
+        Folder against which relative record and database paths are resolved.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key and what is wrong with it.
+    """
+    unknown = sorted(set(data) - set(_TOP_LEVEL))
+    if unknown:
+        raise ConfigError(f"{origin}: key '{unknown[0]}': unknown section (known: "
+                          f"{', '.join(_TOP_LEVEL)})")
+    for section in ("study", "records", "control", "outputs"):
+        if section in data and not isinstance(data[section], dict):
+            raise ConfigError(f"{origin}: key '{section}': must be a table ([{section}])")
+    for section in ("records", "estimators", "constraints"):
+        if section not in data:
+            raise ConfigError(f"{origin}: key '{section}': section is required")
+    study = _parse_study(data.get("study", {}), origin)
+    if base is not None and study["database"] != SHIPPED_DATABASE:
+        db_path = Path(study["database"])
+        study["database"] = str(db_path if db_path.is_absolute() else (base / db_path).resolve())
+    return StudyConfig(
+        **study,
+        records=_parse_records(data["records"], origin, base),
+        estimators=_parse_estimators(data["estimators"], origin),
+        controllers=_parse_control(data.get("control", {}), origin),
+        constraints=_parse_constraints(data["constraints"], origin),
+        outputs=_parse_outputs(data.get("outputs", {}), origin),
+        source=origin,
+    )
+
+
+def loads_config(text: str, origin: str = "configuration",
+                 base: Path | None = None) -> StudyConfig:
+    """Parse and validate configuration text (TOML)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{origin}: not valid TOML: {exc}") from None
+    return parse_config(data, origin, base)
+
+
+def load_config(path: str | Path) -> StudyConfig:
+    """Read and validate a study configuration file.
+
+    Raises
+    ------
+    ConfigError
+        The file is missing, not TOML, or a key is unknown, of the wrong type or impossible.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: configuration file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read configuration file: {exc}") from None
+    return loads_config(text, str(path), path.resolve().parent)
+
+
+def default_config_text() -> str:
+    """The shipped default configuration (TOML text, with comments)."""
+    resource = resources.files("wectune").joinpath("data", DEFAULT_CONFIG_RESOURCE)
+    return resource.read_text(encoding="utf-8")
+
+
+def default_config() -> StudyConfig:
+    """The shipped default configuration: the reference study."""
+    return loads_config(default_config_text(), origin="default")
+
+
+def config_to_json(cfg: StudyConfig) -> str:
+    """The resolved configuration as JSON text (for provenance)."""
+    return json.dumps(copy.deepcopy(cfg.to_dict()), sort_keys=True, indent=2, default=str)
+
+
+def params_dict(spec: EstimatorSpec) -> dict[str, Any]:
+    """A copy of an estimator's parameters (safe to pass as keyword arguments)."""
+    return dict(spec.params)

@@ -1,0 +1,355 @@
+"""The study's figures, mirroring the reference study's (PNG, every axis labelled with units).
+
+Figures are drawn with matplotlib's object API on the Agg canvas (no pyplot global state, no
+display needed) and written atomically. Each function takes plain data — the study dataset,
+the per-record spectra and the per-record detail (estimate and simulation time series) — and
+returns the path it wrote, or None when the study holds nothing to draw.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from wectune.io import atomic_path
+
+_STYLES = {"ekf": dict(color="tab:blue", ls="--"), "fll": dict(color="tab:red", ls="-"),
+           "hht": dict(color="black", ls="-."), "constant": dict(color="tab:green", ls=":")}
+
+
+def _figure(nrows=1, ncols=1, size=(8.0, 4.5), **kw):
+    fig = Figure(figsize=size, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes
+
+
+def _save(fig: Figure, path: Path) -> str:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    return str(path)
+
+
+def _method(ds: xr.Dataset, est: str) -> str:
+    if "estimator_method" in ds.coords:
+        return str(ds["estimator_method"].sel(estimator=est).values)
+    return str(est).lower()
+
+
+def _style(ds: xr.Dataset, est: str) -> dict:
+    return dict(_STYLES.get(_method(ds, est), {}))
+
+
+# ---------------------------------------------------------------------------------------------
+# spectra
+
+
+def spectra_figure(spectra: dict[str, xr.Dataset], variable: str, path: Path,
+                   exclude: tuple[str, ...] = ()) -> str | None:
+    """Wave (``wave_spectrum``) or force (``force_spectrum``) spectra of the sea states."""
+    items = [(k, v) for k, v in spectra.items() if k not in exclude and variable in v]
+    if not items:
+        return None
+    fig, ax = _figure()
+    ax = ax[0, 0]
+    for label, sp in items:
+        ax.plot(sp["omega"].values, sp[variable].values, label=label)
+    units = items[0][1][variable].attrs.get("units", "")
+    what = "wave elevation" if variable == "wave_spectrum" else "excitation force"
+    ax.set_xlabel("ω (rad/s)")
+    ax.set_ylabel(f"S(ω) ({units})")
+    ax.set_title(f"Spectral density of the {what}")
+    ax.set_xlim(0.0, 2.5)
+    ax.legend(ncol=2, fontsize="small")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------------------------------
+# estimates and Hilbert spectrum
+
+
+def _plot_estimates(ax, ds: xr.Dataset, detail: xr.Dataset, methods: tuple[str, ...]) -> None:
+    t = detail["time"].values
+    for est in detail["estimator"].values:
+        if _method(ds, str(est)) not in methods:
+            continue
+        ax.plot(t, detail["omega_hat"].sel(estimator=est).values, lw=0.9, label=str(est),
+                **_style(ds, str(est)))
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("estimated ω (rad/s)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+
+
+def _plot_hilbert(fig, ax, detail: xr.Dataset) -> bool:
+    if "hht_omega" not in detail or "hht_amplitude" not in detail:
+        ax.set_visible(False)
+        return False
+    t = detail["time"].values
+    w = detail["hht_omega"].values
+    a = detail["hht_amplitude"].values
+    order = np.argsort(a)  # strongest points drawn last, on top
+    sc = ax.scatter(t[order], w[order], c=a[order], s=2, cmap="viridis", rasterized=True)
+    fig.colorbar(sc, ax=ax, label=f"IMF amplitude ({detail['hht_amplitude'].attrs.get('units', 'N')})")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("instantaneous ω (rad/s)")
+    ax.set_title("Hilbert spectrum of the dominant IMF")
+    ax.grid(alpha=0.3)
+    return True
+
+
+def two_wave_figure(ds: xr.Dataset, detail: xr.Dataset | None, path: Path) -> str | None:
+    """Two-wave case: EKF and FLL estimates (left) and the Hilbert spectrum (right)."""
+    if detail is None:
+        return None
+    fig, axes = _figure(1, 2, size=(11.0, 4.2))
+    _plot_estimates(axes[0, 0], ds, detail, ("ekf", "fll"))
+    axes[0, 0].set_title("EKF and FLL estimates, ζ = 2cos(2πt/6) + cos(2πt/8)")
+    _plot_hilbert(fig, axes[0, 1], detail)
+    return _save(fig, path)
+
+
+def estimates_figure(ds: xr.Dataset, details: dict[str, xr.Dataset], path: Path) -> str | None:
+    """Chosen sea states: EKF, FLL, HHT estimates (top), Hilbert spectrum of the dominant IMF
+    (bottom), one column per sea state."""
+    labels = [s for s in details]
+    if not labels:
+        return None
+    fig, axes = _figure(2, len(labels), size=(5.5 * len(labels), 7.0))
+    for j, label in enumerate(labels):
+        _plot_estimates(axes[0, j], ds, details[label], ("ekf", "fll", "hht"))
+        axes[0, j].set_title(f"{label}: estimated frequency")
+        _plot_hilbert(fig, axes[1, j], details[label])
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------------------------------
+# performance bar charts
+
+
+def _ok(ds: xr.Dataset, name: str, **sel) -> xr.DataArray:
+    """A metric with non-ok runs masked (NaN), so a failed run never plots as a number."""
+    return ds[name].sel(**sel).where(ds["status"].sel(**sel) == "ok")
+
+
+def _bars(ax, ds: xr.Dataset, name: str, seas: list[str], ylabel: str, **sel) -> None:
+    ests = [str(e) for e in ds["estimator"].values]
+    width = 0.8 / max(len(ests), 1)
+    x = np.arange(len(seas))
+    for i, est in enumerate(ests):
+        vals = _ok(ds, name, estimator=est, **sel).sel(sea_state=seas).values
+        ax.bar(x + (i - (len(ests) - 1) / 2) * width, vals, width, label=est,
+               color=_style(ds, est).get("color"))
+    ax.set_xticks(x, seas)
+    ax.set_xlabel("sea state")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize="small")
+
+
+def _constraint_title(ds: xr.Dataset, constraint: str) -> str:
+    fmax = float(ds["fmax_N"].sel(constraint=constraint)) if "fmax_N" in ds.coords else np.nan
+    return "unconstrained" if not np.isfinite(fmax) else f"|f| ≤ {fmax / 1e3:.0f} kN"
+
+
+def cwr_pc_figure(ds: xr.Dataset, seas: list[str], constraint: str, path: Path) -> str | None:
+    """CWR under passive control per estimator and sea state."""
+    if "passive" not in ds["controller"].values or not seas:
+        return None
+    fig, ax = _figure()
+    _bars(ax[0, 0], ds, "cwr", seas, "CWR (–)", controller="passive", constraint=constraint)
+    ax[0, 0].set_title(f"Capture width ratio, passive control ({_constraint_title(ds, constraint)})")
+    return _save(fig, path)
+
+
+def pc_rating_figure(ds: xr.Dataset, seas: list[str], constraint: str,
+                     path: Path) -> str | None:
+    """Passive control: PTO rating (peak-to-average power) and maximum PTO force."""
+    if "passive" not in ds["controller"].values or not seas:
+        return None
+    fig, axes = _figure(2, 1, size=(8.0, 7.0))
+    sel = dict(controller="passive", constraint=constraint)
+    _bars(axes[0, 0], ds, "p2a", seas, "peak-to-average power (–)", **sel)
+    axes[0, 0].set_title(f"(a) PTO rating, passive control ({_constraint_title(ds, constraint)})")
+    scaled = ds.copy()
+    scaled["max_force_kN"] = ds["max_force_N"] / 1e3
+    _bars(axes[1, 0], scaled, "max_force_kN", seas, "maximum PTO force (kN)", **sel)
+    axes[1, 0].set_title("(b) Maximum PTO force")
+    return _save(fig, path)
+
+
+def cwr_rc_figure(ds: xr.Dataset, seas: list[str], constraints: list[str],
+                  path: Path) -> str | None:
+    """CWR under reactive control, one panel per constraint case."""
+    if "reactive" not in ds["controller"].values or not seas or not constraints:
+        return None
+    fig, axes = _figure(len(constraints), 1, size=(8.0, 3.6 * len(constraints)))
+    for i, k in enumerate(constraints):
+        _bars(axes[i, 0], ds, "cwr", seas, "CWR (–)", controller="reactive", constraint=k)
+        axes[i, 0].set_title(f"({chr(97 + i)}) CWR, reactive control, {_constraint_title(ds, k)}")
+    return _save(fig, path)
+
+
+def rc_rating_figure(ds: xr.Dataset, seas: list[str], constraints: list[str],
+                     path: Path) -> str | None:
+    """Reactive control: PTO rating (top) and reactive-to-absorbed power ratio against CWR
+    (bottom), one column per constraint case."""
+    if "reactive" not in ds["controller"].values or not seas or not constraints:
+        return None
+    fig, axes = _figure(2, len(constraints), size=(6.0 * len(constraints), 7.0))
+    for j, k in enumerate(constraints):
+        sel = dict(controller="reactive", constraint=k)
+        _bars(axes[0, j], ds, "p2a", seas, "peak-to-average power (–)", **sel)
+        axes[0, j].set_title(f"({chr(97 + j)}) PTO rating, {_constraint_title(ds, k)}")
+        ax = axes[1, j]
+        for est in ds["estimator"].values:
+            cwr = _ok(ds, "cwr", estimator=est, **sel).sel(sea_state=seas).values
+            ratio = _ok(ds, "reactive_ratio", estimator=est, **sel).sel(sea_state=seas).values
+            style = _style(ds, str(est))
+            ax.plot(cwr, 100 * ratio, marker="o", ls="none", color=style.get("color"),
+                    label=str(est))
+        ax.set_xlabel("CWR (–)")
+        ax.set_ylabel("reactive / absorbed power (%)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+# ---------------------------------------------------------------------------------------------
+# time series
+
+
+def timeseries_figure(ds: xr.Dataset, details: dict[str, xr.Dataset],
+                      window_s: tuple[float, float], path: Path) -> str | None:
+    """fe, x and fp over a window for the constrained reactive runs of the chosen sea states."""
+    labels = [s for s, d in details.items() if "position_m" in d]
+    if not labels:
+        return None
+    fig, axes = _figure(3, len(labels), size=(5.5 * len(labels), 8.0), sharex="col")
+    rows = (("excitation_force_N", 1e3, "fe (kN)"), ("position_m", 1.0, "x (m)"),
+            ("pto_force_N", 1e3, "fp (kN)"))
+    t0, length = window_s
+    for j, label in enumerate(labels):
+        d = details[label]
+        t = d["time_sim"].values
+        keep = (t >= t0) & (t <= t0 + length)
+        if not keep.any():
+            keep = t <= t[0] + length
+        for i, (name, scale, ylabel) in enumerate(rows):
+            ax = axes[i, j]
+            for est in d["estimator"].values:
+                ax.plot(t[keep], d[name].sel(estimator=est).values[keep] / scale, lw=0.9,
+                        label=str(est), **_style(ds, str(est)))
+            ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+        axes[0, j].set_title(f"{label}: {d.attrs.get('combination', '')}")
+        axes[0, j].legend(fontsize="small")
+        axes[-1, j].set_xlabel("time (s)")
+    return _save(fig, path)
+
+
+def energy_figure(ds: xr.Dataset, details: dict[str, xr.Dataset], path: Path) -> str | None:
+    """Cumulative absorbed (top) and reactive (bottom) energy over the record."""
+    labels = [s for s, d in details.items() if "energy_absorbed_cum_J" in d]
+    if not labels:
+        return None
+    fig, axes = _figure(2, len(labels), size=(5.5 * len(labels), 6.5), sharex="col")
+    rows = (("energy_absorbed_cum_J", "absorbed energy (MJ)"),
+            ("energy_reactive_cum_J", "reactive energy (MJ)"))
+    for j, label in enumerate(labels):
+        d = details[label]
+        t = d["time_sim"].values
+        for i, (name, ylabel) in enumerate(rows):
+            ax = axes[i, j]
+            for est in d["estimator"].values:
+                ax.plot(t, d[name].sel(estimator=est).values / 1e6, lw=1.0, label=str(est),
+                        **_style(ds, str(est)))
+            ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+        axes[0, j].set_title(f"{label}: {d.attrs.get('combination', '')}")
+        axes[0, j].legend(fontsize="small")
+        axes[-1, j].set_xlabel("time (s)")
+    return _save(fig, path)
+
+
+FIGURE_FILES = {
+    "wave_spectra": "fig01_wave_spectra.png",
+    "force_spectra": "fig02_force_spectra.png",
+    "two_wave": "fig03_two_wave_estimates.png",
+    "estimates": "fig04_estimates_hilbert.png",
+    "cwr_pc": "fig05_cwr_pc.png",
+    "pc_rating": "fig06_pc_rating_max_force.png",
+    "cwr_rc": "fig07_cwr_rc.png",
+    "rc_rating": "fig08_rc_rating_reactive_ratio.png",
+    "timeseries": "fig09_timeseries_fe_x_fp.png",
+    "energy": "fig10_cumulative_energy.png",
+}
+
+FIGURE_CAPTIONS = {
+    "wave_spectra": "Wave spectra of the sea states.",
+    "force_spectra": "Excitation force spectra of the sea states.",
+    "two_wave": "Two-wave case: frequency estimated by the EKF and FLL (left) and the Hilbert "
+                "spectrum of the dominant IMF (right).",
+    "estimates": "Frequency estimated by the EKF, FLL and HHT (top) and the Hilbert spectrum "
+                 "of the dominant IMF (bottom).",
+    "cwr_pc": "CWR under passive control tuned at the estimated frequencies.",
+    "pc_rating": "Passive control: (a) peak-to-average power ratio, (b) maximum PTO force.",
+    "cwr_rc": "CWR under reactive control, unconstrained and constrained.",
+    "rc_rating": "Reactive control: peak-to-average power ratio (top) and ratio of reactive "
+                 "to absorbed power against CWR (bottom).",
+    "timeseries": "Time series of the excitation force, position and PTO force, constrained "
+                  "reactive control.",
+    "energy": "Cumulative absorbed energy (top) and reactive energy (bottom) over the record, "
+              "constrained reactive control.",
+}
+
+
+def make_figures(ds: xr.Dataset, spectra: dict[str, xr.Dataset],
+                 details: dict[str, xr.Dataset], folder: Path, *, two_wave: str,
+                 window_s: tuple[float, float]) -> dict[str, str]:
+    """Draw every figure the study's data allow; return {figure key: path}.
+
+    Parameters
+    ----------
+    ds : xr.Dataset
+        The study dataset.
+    spectra : dict of str to xr.Dataset
+        Per sea state: ``wave_spectrum`` and ``force_spectrum`` over ``omega``.
+    details : dict of str to xr.Dataset
+        Per chosen sea state (and the two-wave case): estimate and simulation time series.
+    folder : Path
+        Where the PNG files go.
+    two_wave : str
+        Label of the two-wave case.
+    window_s : (float, float)
+        Start and length of the time-series window, s.
+    """
+    from wectune.study.claims import _View
+
+    folder = Path(folder)
+    if not spectra and "wave_spectrum" in ds:
+        spectra = {str(s): ds[["wave_spectrum", "force_spectrum"]].sel(sea_state=s)
+                   for s in ds["sea_state"].values}
+    view = _View(ds, two_wave)
+    seas = view.seas or [str(s) for s in ds["sea_state"].values]
+    constrained = view.constrained or view.unconstrained or str(ds["constraint"].values[0])
+    rc_cases = [k for k in (view.unconstrained, view.constrained) if k is not None]
+    chosen = {k: v for k, v in details.items() if k != two_wave}
+    f = {k: folder / v for k, v in FIGURE_FILES.items()}
+    out = {
+        "wave_spectra": spectra_figure(spectra, "wave_spectrum", f["wave_spectra"]),
+        "force_spectra": spectra_figure(spectra, "force_spectrum", f["force_spectra"]),
+        "two_wave": two_wave_figure(ds, details.get(two_wave), f["two_wave"]),
+        "estimates": estimates_figure(ds, chosen, f["estimates"]),
+        "cwr_pc": cwr_pc_figure(ds, seas, constrained, f["cwr_pc"]),
+        "pc_rating": pc_rating_figure(ds, seas, constrained, f["pc_rating"]),
+        "cwr_rc": cwr_rc_figure(ds, seas, rc_cases, f["cwr_rc"]),
+        "rc_rating": rc_rating_figure(ds, seas, rc_cases, f["rc_rating"]),
+        "timeseries": timeseries_figure(ds, chosen, window_s, f["timeseries"]),
+        "energy": energy_figure(ds, chosen, f["energy"]),
+    }
+    return {k: v for k, v in out.items() if v is not None}

@@ -1,0 +1,197 @@
+"""The study report: one self-contained ``report.html``.
+
+It holds the paper's claims beside this run's measurements (generated from the numbers by
+:mod:`wectune.study.claims`), the tables (sea-state statistics, force-spectrum frequencies and
+mean estimates, performance per combination), every figure embedded as base64 PNG, the runs
+that have no valid numbers and why, and the provenance (version, hashes, configuration, date,
+run time). No external file or network resource is referenced.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import json
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from wectune.io import write_text_atomic
+from wectune.study.claims import PAPER_SEA_STATES, PAPER_TABLE1, PAPER_TABLE2, Claim
+from wectune.study.figures import FIGURE_CAPTIONS
+from wectune.study.results import KEY_METRICS, metric_units, table_frequencies, table_sea_states
+
+_CSS = """
+body{font-family:system-ui,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;
+color:#222;line-height:1.45}
+table{border-collapse:collapse;margin:.6em 0 1.4em;font-size:.9em}
+th,td{border:1px solid #bbb;padding:.25em .55em;text-align:right}
+th{background:#eee} td.l,th.l{text-align:left}
+.agrees{background:#e3f4e3} .disagrees{background:#fbe0e0} .not{background:#f1f1f1}
+figure{margin:1.2em 0} figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:.9em;color:#444} code{background:#f4f4f4;padding:0 .2em}
+.small{font-size:.85em;color:#555}
+"""
+
+
+def _e(text) -> str:
+    return html.escape(str(text))
+
+
+def _table(rows: list[list[str]], left_cols: int = 1) -> str:
+    head = "".join(f"<th class='l'>{_e(c)}</th>" if i < left_cols else f"<th>{_e(c)}</th>"
+                   for i, c in enumerate(rows[0]))
+    body = []
+    for row in rows[1:]:
+        cells = "".join(f"<td class='l'>{_e(c)}</td>" if i < left_cols else f"<td>{_e(c)}</td>"
+                        for i, c in enumerate(row))
+        body.append(f"<tr>{cells}</tr>")
+    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+
+
+def _claims_html(claims: list[Claim]) -> str:
+    rows = ["<tr><th class='l'>claim</th><th class='l'>paper</th><th class='l'>this run</th>"
+            "<th class='l'>verdict</th></tr>"]
+    for c in claims:
+        cls = {"agrees": "agrees", "disagrees": "disagrees"}.get(c.verdict, "not")
+        rows.append(f"<tr class='{cls}' id='claim-{_e(c.key)}'><td class='l'>{_e(c.statement)}"
+                    f"</td><td class='l'>{_e(c.paper)}</td><td class='l'>{_e(c.measured)}</td>"
+                    f"<td class='l'><b>{_e(c.verdict)}</b></td></tr>")
+    n_dis = sum(c.verdict == "disagrees" for c in claims)
+    n_ok = sum(c.verdict == "agrees" for c in claims)
+    lead = (f"<p>{n_ok} of {len(claims)} claims agree with this run, {n_dis} disagree"
+            + (", " + str(len(claims) - n_ok - n_dis) + " could not be evaluated"
+               if len(claims) - n_ok - n_dis else "") + ".")
+    if n_dis:
+        lead += (" <b>Where this run disagrees with the paper, the disagreement is a finding, "
+                 "not a failure of the run:</b> the paper's sea states are real Belmullet "
+                 "records, the default study uses synthetic stand-ins with the same spectral "
+                 "statistics, and the paper's estimator settings are only partly stated.")
+    return lead + "</p><table>" + "".join(rows) + "</table>"
+
+
+def _paper_comparison(ds: xr.Dataset) -> str:
+    labels = [str(s) for s in ds["sea_state"].values]
+    common = [s for s in PAPER_SEA_STATES if s in labels]
+    if not common:
+        return ""
+    idx = [PAPER_SEA_STATES.index(s) for s in common]
+    rows = [["quantity", "source"] + common]
+    for name, paper in PAPER_TABLE1.items():
+        rows.append([name, "paper"] + [f"{paper[i]:.2f}" for i in idx])
+        rows.append([name, "this run"] + [f"{float(ds[name].sel(sea_state=s)):.2f}"
+                                          for s in common])
+    for name in ("force_omega_e", "force_omega_1"):
+        rows.append([name, "paper"] + [f"{PAPER_TABLE2[name][i]:.2f}" for i in idx])
+        rows.append([name, "this run"] + [f"{float(ds[name].sel(sea_state=s)):.2f}"
+                                          for s in common])
+    methods = (ds["estimator_method"].values if "estimator_method" in ds.coords
+               else ds["estimator"].values)
+    for est, method in zip(ds["estimator"].values, methods):
+        key = str(method).upper()
+        if key not in PAPER_TABLE2:
+            continue
+        rows.append([f"ω̄ {est}", "paper"] + [f"{PAPER_TABLE2[key][i]:.2f}" for i in idx])
+        rows.append([f"ω̄ {est}", "this run"] + [
+            f"{float(ds['omega_hat_mean'].sel(sea_state=s, estimator=est)):.2f}" for s in common])
+    return ("<h3>Beside the paper's Tables I and II</h3><p class='small'>The paper's values "
+            "are for the real Belmullet records; this run's S1–S6 are the records named in "
+            "the provenance below. Frequencies in rad/s, Hs in m.</p>" + _table(rows, 2))
+
+
+def _performance_tables(ds: xr.Dataset) -> str:
+    parts = []
+    metrics = [m for m in ("cwr", "p2a", "max_force_N", "max_excursion_m", "reactive_ratio")
+               if m in ds]
+    for ctrl in ds["controller"].values:
+        for k in ds["constraint"].values:
+            for m in metrics:
+                rows = [[f"{m} ({metric_units(m)})"] + [str(s) for s in ds["sea_state"].values]]
+                for est in ds["estimator"].values:
+                    sel = dict(controller=ctrl, constraint=k, estimator=est)
+                    vals = ds[m].sel(sel).values
+                    status = ds["status"].sel(sel).values
+                    rows.append([str(est)] + [
+                        (f"{v:.4g}" if st == "ok" and np.isfinite(v) else f"— ({st})")
+                        for v, st in zip(vals, status)])
+                parts.append(f"<h4>{_e(ctrl)}, {_e(k)}: {_e(m)}</h4>" + _table(rows))
+    return "".join(parts)
+
+
+def _status_notes(ds: xr.Dataset) -> str:
+    bad = ds["status"].where(ds["status"] != "ok", drop=True)
+    if bad.size == 0:
+        return "<p>Every run finished with status <code>ok</code>.</p>"
+    items = []
+    stacked = ds["status"].stack(run=ds["status"].dims)
+    for run, st in zip(stacked["run"].values, stacked.values):
+        if st != "ok":
+            items.append(f"<li>{_e(' × '.join(str(r) for r in run))}: {_e(st)}</li>")
+    return ("<p>These runs have no valid numbers (their metrics are not shown as values in "
+            "the tables and figures):</p><ul>" + "".join(items) + "</ul>")
+
+
+def _figure_html(key: str, path: str) -> str:
+    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    return (f"<figure id='fig-{_e(key)}'><img alt='{_e(key)}' src='data:image/png;base64,{data}'>"
+            f"<figcaption>{_e(Path(path).name)}: {_e(FIGURE_CAPTIONS.get(key, ''))}"
+            "</figcaption></figure>")
+
+
+def render_report(ds: xr.Dataset, claims: list[Claim], figures: dict[str, str],
+                  provenance: dict, skipped: list[dict] | None = None) -> str:
+    """The report as HTML text (self-contained).
+
+    Parameters
+    ----------
+    ds : xr.Dataset
+        The study dataset.
+    claims : list of Claim
+        From :func:`wectune.study.claims.evaluate_claims`.
+    figures : dict of str to str
+        Figure key -> PNG path (embedded).
+    provenance : dict
+        Version, hashes, configuration, date, run time.
+    skipped : list of dict, optional
+        Records the study could not use (``{"record": ..., "reason": ...}``).
+    """
+    title = provenance.get("study_name", "wectune study")
+    elapsed = provenance.get("elapsed_s")
+    elapsed_text = f"{elapsed:.1f} s" if isinstance(elapsed, (int, float)) else "n/a"
+    head = (f"<p>wectune {_e(provenance.get('wectune_version', '?'))}, run on "
+            f"{_e(provenance.get('date_utc', '?'))}; run time <b id='run-time'>{elapsed_text}"
+            f"</b> (wall clock, {_e(provenance.get('jobs', '?'))} processes); "
+            f"{ds.sizes['sea_state']} sea states × {ds.sizes['estimator']} estimators × "
+            f"{ds.sizes['controller']} controllers × {ds.sizes['constraint']} constraint cases "
+            f"= {int(np.prod([ds.sizes[d] for d in ('sea_state', 'estimator', 'controller', 'constraint')]))} "
+            "simulations.</p>")
+    sections = [
+        f"<h1>{_e(title)}</h1>", head,
+        "<h2 id='claims'>The paper's claims vs this run</h2>", _claims_html(claims),
+        "<h2>Sea states (Table I)</h2>", _table(table_sea_states(ds), 2),
+        "<h2>Force-spectrum frequencies and mean estimates (Table II)</h2>",
+        _table(table_frequencies(ds), 2), _paper_comparison(ds),
+        "<h2>Performance per combination</h2>",
+        "<p class='small'>CWR = P̄/(2 r Pζ); p2a = max|p|/P̄ (PTO rating); reactive_ratio = "
+        "P̄r/P̄ with the net reactive energy.</p>", _performance_tables(ds),
+        "<h2>Figures</h2>", "".join(_figure_html(k, p) for k, p in figures.items()),
+        "<h2>Runs without valid numbers</h2>", _status_notes(ds),
+    ]
+    if skipped:
+        sections.append("<h2>Records not used</h2><ul>" + "".join(
+            f"<li>{_e(s['record'])}: {_e(s['reason'])}</li>" for s in skipped) + "</ul>")
+    sections.append("<h2>Provenance</h2><pre>" + _e(json.dumps(provenance, indent=2,
+                                                               default=str)) + "</pre>")
+    body = "\n".join(sections)
+    return (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{_e(title)}"
+            f"</title><style>{_CSS}</style></head><body>{body}</body></html>\n")
+
+
+def write_report(path, ds: xr.Dataset, claims: list[Claim], figures: dict[str, str],
+                 provenance: dict, skipped: list[dict] | None = None) -> str:
+    """Render and write ``report.html`` atomically; return its path."""
+    write_text_atomic(path, render_report(ds, claims, figures, provenance, skipped))
+    return str(path)
+
+
+__all__ = ["render_report", "write_report", "KEY_METRICS"]

@@ -1,0 +1,353 @@
+"""The study end to end: records -> per-record runs -> results.nc, tables, figures, report.
+
+:func:`run_study` is what ``wectune study`` calls. Output folder layout::
+
+    <out>/
+      report.html             self-contained report (figures embedded, claims vs this run)
+      results.nc              sea_state × estimator × controller × constraint (+ statistics)
+      tables/table1_sea_states.csv, table2_frequencies.csv, metrics.csv
+      figures/fig01_wave_spectra.png ... fig10_cumulative_energy.png
+      provenance.json         version, database hash, record hashes, configuration, date
+      study.toml              the configuration as run (resolved, JSON inside TOML comments
+                              is not used: this is the source text when there is one)
+      summary.json            the --json summary
+
+The folder appears complete or not at all (:mod:`wectune.study.outputs`).
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import glob
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from wectune.errors import ConfigError, DataError
+from wectune.io import write_text_atomic
+from wectune.study import outputs as run_folders
+from wectune.study.config import SHIPPED_DATABASE, StudyConfig, config_to_json
+from wectune.study.runner import RecordTask, TaskOutcome, default_label, run_records
+
+
+@dataclass
+class StudyOutput:
+    """What a study run wrote and measured."""
+
+    folder: Path
+    paths: dict
+    summary: dict
+    claims: list
+    skipped: list = field(default_factory=list)
+    elapsed_s: float = 0.0
+    note: str = ""
+
+
+# ---------------------------------------------------------------------------------------------
+# records
+
+
+def _expand_path(path: str, pattern: str, block_length_s: float) -> list[str]:
+    """Record specs in a file or folder: one per block of each file."""
+    p = Path(path)
+    if any(ch in path for ch in "*?[") and not p.exists():
+        files = [Path(f) for f in sorted(glob.glob(path))]
+        if not files:
+            raise ConfigError(f"records: pattern {path!r} matches no file")
+        return [s for f in files for s in _file_blocks(f, block_length_s)]
+    if p.is_dir():
+        files = sorted(f for f in p.glob(pattern) if f.is_file() and not f.name.startswith("."))
+        files = [f for f in files if _looks_like_record(f)]
+        if not files:
+            raise ConfigError(f"records: folder {p} holds no record file matching {pattern!r}")
+        return [s for f in files for s in _file_blocks(f, block_length_s)]
+    if p.is_file():
+        return _file_blocks(p, block_length_s)
+    raise ConfigError(f"records: {path} does not exist")
+
+
+_NOT_RECORDS = {".his", ".hiw", ".md", ".txt.md", ".json", ".toml", ".png", ".html", ".pdf",
+                ".py", ".sha256", ".zip"}
+
+
+def _looks_like_record(path: Path) -> bool:
+    """Skip the summary and documentation files that sit beside buoy records."""
+    return path.suffix.lower() not in _NOT_RECORDS and path.name.lower() != "readme"
+
+
+def _file_blocks(path: Path, block_length_s: float) -> list[str]:
+    """Specs of the blocks of one file (``path#block=N``), from the waves stage's listing."""
+    from wectune import waves
+
+    lister = getattr(waves, "list_blocks", None) or getattr(waves, "list_records", None)
+    if lister is None:
+        return [str(path)]
+    listed = lister(str(path), block_length_s=block_length_s)
+    specs = []
+    for item in listed:
+        spec = getattr(item, "spec", item)
+        specs.append(str(spec))
+    return specs or [str(path)]
+
+
+def resolve_records(cfg: StudyConfig) -> list[str]:
+    """Every record spec of the study, in order (specs first, then paths)."""
+    specs = list(cfg.records.specs)
+    for path in cfg.records.paths:
+        specs.extend(_expand_path(path, cfg.records.pattern, cfg.records.block_length_s))
+    if cfg.records.max_records is not None:
+        specs = specs[: cfg.records.max_records]
+    if not specs:
+        raise ConfigError(f"{cfg.source}: the study has no records")
+    return specs
+
+
+def unique_labels(specs: list[str]) -> list[str]:
+    """Sea-state labels of the specs, made unique by a numeric suffix."""
+    labels, seen = [], {}
+    for spec in specs:
+        label = default_label(spec)
+        if label in seen:
+            seen[label] += 1
+            label = f"{label}~{seen[label]}"
+        else:
+            seen[label] = 1
+        labels.append(label)
+    return labels
+
+
+def _detail_labels(cfg: StudyConfig, labels: list[str]) -> set[str]:
+    wanted = list(cfg.outputs.figure_sea_states)
+    if not wanted:
+        wanted = [s for s in labels if s != cfg.outputs.two_wave][:2]
+    chosen = {s for s in wanted if s in labels}
+    if cfg.outputs.two_wave in labels:
+        chosen.add(cfg.outputs.two_wave)
+    return chosen
+
+
+# ---------------------------------------------------------------------------------------------
+# provenance
+
+
+def _provenance(cfg: StudyConfig, db, rss, outcomes: list[TaskOutcome], jobs: int,
+                elapsed_s: float, started: str) -> dict:
+    import numpy
+    import xarray
+
+    from wectune import __version__
+
+    records = []
+    for o in outcomes:
+        if o.result is None:
+            continue
+        a = o.result.dataset.attrs
+        records.append({"label": o.task.label, "spec": o.task.spec, "source": a.get("source"),
+                        "sha256": a.get("record_hash"), "duration_s": a.get("duration_s"),
+                        "fs_hz": a.get("fs_hz"), "cached": o.cached})
+    return {
+        "study_name": cfg.name,
+        "wectune_version": __version__,
+        "date_utc": started,
+        "elapsed_s": elapsed_s,
+        "jobs": jobs,
+        "configuration_source": cfg.source,
+        "configuration_sha256": cfg.content_hash(),
+        "configuration": json.loads(config_to_json(cfg)),
+        "database": cfg.database,
+        "database_sha256": db.content_hash(),
+        "radiation_state_space": {"order": int(rss.order), "fit_error": float(rss.fit_error)},
+        "records": records,
+        "python_packages": {"numpy": numpy.__version__, "xarray": xarray.__version__},
+    }
+
+
+def _results_attrs(prov: dict) -> dict:
+    return {
+        "title": prov["study_name"],
+        "wectune_version": prov["wectune_version"],
+        "date_utc": prov["date_utc"],
+        "database_sha256": prov["database_sha256"],
+        "configuration_sha256": prov["configuration_sha256"],
+        "configuration": json.dumps(prov["configuration"], sort_keys=True),
+        "record_hashes": json.dumps({r["label"]: r["sha256"] for r in prov["records"]}),
+        "conventions": "absorbed energy = integral of -f_damping * velocity dt; CWR = P/(2 r "
+                       "P_wave); p2a = max|p|/P; reactive_ratio = net reactive / absorbed",
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# the study
+
+
+def default_jobs() -> int:
+    """Worker processes by default: every core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return max(1, os.cpu_count() or 1)
+
+
+def run_study(cfg: StudyConfig, out: str | os.PathLike, *, jobs: int | None = None,
+              use_cache: bool = True, overwrite: bool = False, progress: bool = True,
+              config_text: str | None = None) -> StudyOutput:
+    """Run a study and write its outputs (see the module docstring).
+
+    Parameters
+    ----------
+    cfg : StudyConfig
+    out : path
+        Output folder. If it already holds results, a new folder beside it is used unless
+        ``overwrite``.
+    jobs : int, optional
+        Worker processes (default: all cores).
+    use_cache : bool
+        Reuse per-record results cached by earlier runs with identical inputs and code.
+    overwrite : bool
+        Replace the previous run in ``out`` (after this one is complete).
+    progress : bool
+        Show a progress bar on stderr.
+    config_text : str, optional
+        The configuration's source text, copied to ``study.toml``.
+
+    Raises
+    ------
+    ConfigError, DataError
+        Bad configuration, no usable record, unreadable database.
+    """
+    from wectune.hydro import load_database, radiation_state_space
+
+    start = time.perf_counter()
+    started = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    jobs = default_jobs() if jobs is None else jobs
+    if jobs < 1:
+        raise ConfigError(f"--jobs must be >= 1, got {jobs}")
+    specs = resolve_records(cfg)
+    labels = unique_labels(specs)
+    detail = _detail_labels(cfg, labels)
+    tasks = [RecordTask(spec=s, label=l, detail=l in detail) for s, l in zip(specs, labels)]
+    db = load_database(None if cfg.database == SHIPPED_DATABASE else cfg.database)
+    rss = radiation_state_space(db, rel_tol=cfg.radiation_rel_tol)
+
+    run = run_folders.plan_run_folder(out, overwrite=overwrite)
+    try:
+        outcomes = _run_with_progress(tasks, cfg, db, rss, jobs, use_cache, progress)
+        result = _write_outputs(cfg, db, rss, outcomes, run.staging, jobs, start, started,
+                                config_text)
+        final = run_folders.commit_run_folder(run)
+    except BaseException:
+        run_folders.abandon_run_folder(run)
+        raise
+    result.paths = {k: _rebase(v, run.staging, final) for k, v in result.paths.items()}
+    result.folder = final
+    result.note = run.note
+    return result
+
+
+def _rebase(value, old: Path, new: Path):
+    if isinstance(value, dict):
+        return {k: _rebase(v, old, new) for k, v in value.items()}
+    return str(new / Path(value).relative_to(old))
+
+
+def _run_with_progress(tasks, cfg, db, rss, jobs, use_cache, show) -> list[TaskOutcome]:
+    from rich.console import Console
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeElapsedColumn)
+
+    console = Console(stderr=True)
+    n_comb = len(cfg.estimators) * len(cfg.controllers) * len(cfg.constraints)
+    columns = (TextColumn("[bold]study[/] {task.description}"), BarColumn(),
+               MofNCompleteColumn(), TextColumn("records"), TimeElapsedColumn())
+    with Progress(*columns, console=console, disable=not show, transient=False) as bar:
+        task_id = bar.add_task(f"({n_comb} combinations per record, {jobs} processes)",
+                               total=len(tasks))
+
+        def done(outcome: TaskOutcome) -> None:
+            bar.advance(task_id)
+
+        return run_records(tasks, cfg, db, rss, jobs=jobs, use_cache=use_cache, on_done=done)
+
+
+def _write_outputs(cfg, db, rss, outcomes, folder: Path, jobs, start, started,
+                   config_text) -> StudyOutput:
+    from wectune.study.claims import evaluate_claims
+    from wectune.study.figures import make_figures
+    from wectune.study.report import write_report
+    from wectune.study.results import (check_results, combine_records, summary, write_results,
+                                       write_tables)
+
+    ok = [o for o in outcomes if o.result is not None]
+    skipped = [{"record": o.task.spec, "reason": o.error} for o in outcomes if o.result is None]
+    if not ok:
+        reasons = "; ".join(f"{s['record']}: {s['reason']}" for s in skipped[:3])
+        raise DataError(f"no record of the study could be run ({reasons})")
+    ds = combine_records([o.result.dataset for o in ok], [o.task.label for o in ok])
+    problems = check_results(ds)
+    if problems:  # a finite-or-flagged metric is the contract of results.nc
+        raise RuntimeError("inconsistent study results: " + "; ".join(problems))
+    claims = evaluate_claims(ds, two_wave=cfg.outputs.two_wave)
+    paths: dict = {}
+    figures: dict = {}
+    if cfg.outputs.figures:
+        details = {o.task.label: o.result.detail for o in ok if o.result.detail is not None}
+        figures = make_figures(ds, {}, details, folder / "figures",
+                               two_wave=cfg.outputs.two_wave,
+                               window_s=cfg.outputs.timeseries_window_s)
+        paths["figures"] = figures
+    if cfg.outputs.tables:
+        paths["tables"] = write_tables(ds, folder / "tables")
+    summ = summary(ds)
+    elapsed = time.perf_counter() - start
+    prov = _provenance(cfg, db, rss, outcomes, jobs, elapsed, started)
+    prov["skipped_records"] = skipped
+    ds.attrs.update(_results_attrs(prov))
+    write_results(ds, folder / "results.nc")
+    paths["results"] = str(folder / "results.nc")
+    text = config_text if config_text is not None else None
+    if text is None:
+        from wectune.study.config import default_config_text
+        text = default_config_text() if cfg.source == "default" else None
+    if text is not None:
+        write_text_atomic(folder / "study.toml", text)
+        paths["configuration"] = str(folder / "study.toml")
+    claims_data = [c.as_dict() for c in claims]
+    write_text_atomic(folder / "summary.json", _dumps(
+        {"sea_states": summ, "claims": claims_data}))
+    paths["summary"] = str(folder / "summary.json")
+    if cfg.outputs.report:
+        # the report's run time covers everything up to the report itself
+        prov["elapsed_s"] = time.perf_counter() - start
+        paths["report"] = write_report(folder / "report.html", ds, claims, figures, prov,
+                                       skipped)
+    prov["elapsed_s"] = time.perf_counter() - start
+    # provenance.json last: its presence marks the folder as a complete run
+    write_text_atomic(folder / run_folders.MARKER,
+                      _dumps(prov))
+    paths["provenance"] = str(folder / run_folders.MARKER)
+    return StudyOutput(folder=folder, paths=paths, summary=summ, claims=claims_data,
+                       skipped=skipped, elapsed_s=prov["elapsed_s"])
+
+
+def _clean(value):
+    """JSON-safe copy: numpy scalars to Python, NaN/inf to None (JSON has no NaN)."""
+    import math
+
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    return str(value)
+
+
+def _dumps(value) -> str:
+    return json.dumps(_clean(value), indent=2) + "\n"
