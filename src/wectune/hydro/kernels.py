@@ -10,10 +10,10 @@ fe(t) = ∫ he(τ) ζ(t − τ) dτ), non-causal:
     he(t) = (1/π) Re ∫₀^∞ He(ω) exp(iωt) dω
 
 Both integrals are evaluated exactly for the piecewise-linear interpolant of the database on
-[0, ω_max], with B and He taken to vanish linearly between ω = 0 and the first grid point (B ∝ ω
-and He → S as ω → 0 would be the physics; the first grid point is so low, 0.02 rad/s on the
-shipped grid, that the choice does not show) and to be zero above ω_max (the database's
-documented behaviour). Exact integration avoids the aliasing that a plain trapezoid rule has at
+[0, ω_max], zero above ω_max (the database's documented behaviour). Between ω = 0 and the first
+grid point, B falls linearly to B(0) = 0 (radiation vanishes for infinitely long waves) and He
+is held at its first value (the database's clamp; He → S as ω → 0, so a ramp to zero would
+put a spurious slowly decaying tail into he(t)). Exact integration avoids the aliasing that a plain trapezoid rule has at
 long times.
 """
 from __future__ import annotations
@@ -43,10 +43,10 @@ def _segment_integral(omega: np.ndarray, values: np.ndarray, t_s: np.ndarray) ->
     return np.sum(np.where(small, trap, exact), axis=1)
 
 
-def _with_origin(omega: np.ndarray, values: np.ndarray):
+def _with_origin(omega: np.ndarray, values: np.ndarray, origin_value):
     if omega[0] > 0:
         omega = np.concatenate([[0.0], omega])
-        values = np.concatenate([[0.0 * values[0]], values])
+        values = np.concatenate([[origin_value], values])
     return omega, values
 
 
@@ -68,7 +68,7 @@ def radiation_kernel(db, t_s) -> np.ndarray:
     if not np.all(np.isfinite(t)):
         raise ParameterError("radiation_kernel: times must be finite")
     omega, damping = _with_origin(db.omega_rad_s,
-                                  db.radiation_damping_N_s_per_m(db.omega_rad_s))
+                                  db.radiation_damping_N_s_per_m(db.omega_rad_s), 0.0)
     k = (2.0 / np.pi) * _segment_integral(omega, damping.astype(complex), t).real
     return k.reshape(np.shape(t_s)) if np.ndim(t_s) else k[0]
 
@@ -82,6 +82,7 @@ def excitation_kernel(db, t_s) -> np.ndarray:
     t = np.atleast_1d(np.asarray(t_s, dtype=float))
     if not np.all(np.isfinite(t)):
         raise ParameterError("excitation_kernel: times must be finite")
-    omega, force = _with_origin(db.omega_rad_s, db.excitation_N_per_m(db.omega_rad_s))
+    force = db.excitation_N_per_m(db.omega_rad_s)
+    omega, force = _with_origin(db.omega_rad_s, force, force[0])
     h = (1.0 / np.pi) * _segment_integral(omega, force, t).real
     return h.reshape(np.shape(t_s)) if np.ndim(t_s) else h[0]
