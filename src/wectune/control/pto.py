@@ -109,11 +109,10 @@ def safe_omega(omega_hat_rad_s, db) -> tuple[np.ndarray, int, int]:
     w = np.array(omega_hat_rad_s, dtype=float, ndmin=1)
     shape = np.shape(omega_hat_rad_s)
     lo, hi = _grid_bounds(db)
-    bad = ~np.isfinite(w)
-    n_nonfinite = int(np.count_nonzero(bad & ~np.isinf(w)))
-    # ±inf are "outside the grid" and clamp like any other out-of-range value.
+    n_nonfinite = int(np.count_nonzero(~np.isfinite(w)))
+    n_out = int(np.count_nonzero(np.isfinite(w) & ((w < lo) | (w > hi))))
+    # ±inf clamp to the grid's ends like any other out-of-range value; NaN is held below.
     w = np.where(np.isposinf(w), hi, np.where(np.isneginf(w), lo, w))
-    n_out = int(np.count_nonzero((w < lo) | (w > hi)))
     w = np.clip(w, lo, hi)
     nan = np.isnan(w)
     if nan.any():
