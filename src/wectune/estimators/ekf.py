@@ -18,7 +18,7 @@ force spectrum). Two ways to get unit amplitude:
 
 * ``input_scale`` given (in the input's units): y / input_scale, a fixed scale — causal.
 * ``input_scale=None`` (default): a causal running normaliser y / √(2 P̄) with P̄ the mean of y²
-  over the samples seen so far while fewer than ``scale_tau_s / Ts`` have arrived, and an
+  over the samples seen so far (from the first non-zero one) while fewer than ``scale_tau_s / Ts`` have arrived, and an
   exponential low-pass with time constant ``scale_tau_s`` afterwards. For a sinusoid of amplitude
   a, √(2 P̄) → a. Nothing uses future samples, so the whole filter stays causal and chunked
   processing gives the same output as whole-record processing, bit for bit.
@@ -128,6 +128,9 @@ def _normalise(y, dt, scale, tau, aux):
     """Unit-amplitude sample: fixed scale, or causal running √(2·mean y²). Returns (yn, amp)."""
     if scale > 0.0:
         return y / scale, scale
+    if aux[_COUNT] == 0.0 and y == 0.0:
+        # leading zeros (before the first wave) would dilute the mean and blow up y/√(2P̄)
+        return 0.0, 0.0
     aux[_COUNT] += 1.0
     alpha = max(1.0 / aux[_COUNT], dt / tau)
     aux[_POW] += alpha * (y * y - aux[_POW])

@@ -2,8 +2,9 @@
 
 Steps:
 
-1. EMD of the whole record with the ``emd`` library (cubic-spline envelopes, Rilling's mirrored
-   extrema at both ends, sift stopped by the SD criterion, library defaults otherwise), capped at
+1. EMD of the whole record with the ``emd`` library (cubic-spline envelopes through extrema
+   refined by parabolic interpolation, two extrema mirrored at each end, sift stopped by the SD
+   criterion, library defaults otherwise), capped at
    N = ⌊log₂ Ns⌋ − 1 IMFs (a cap: the sift may stop earlier). ``emd`` is the default because it
    is documented, maintained, and ~10× faster than PyEMD on a 30-minute record (13 ms against
    0.23 s at 10 Hz); PyEMD (``library="pyemd"``) is kept for cross-checking — the tests compare
@@ -56,6 +57,8 @@ class HHTConfig:
         EMD implementation: "emd" (default) or "pyemd".
     max_imfs : int, optional
         Upper bound on the number of IMFs; never above ⌊log₂ Ns⌋ − 1.
+    parabolic_extrema : bool
+        Refine extrema by parabolic interpolation (``emd`` only; default True), see :func:`sift`.
     pad_s : float
         Mirror padding at each end before the Hilbert transform (s). Default 60.
     end_effect_s : float
@@ -66,12 +69,16 @@ class HHTConfig:
 
     library: str = "emd"
     max_imfs: int | None = None
+    parabolic_extrema: bool = True
     pad_s: float = 60.0
     end_effect_s: float = 60.0
     omega_min_rad_s: float = 0.1
     omega_max_rad_s: float | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.parabolic_extrema, bool):
+            raise ParameterError(f"parabolic_extrema must be true or false, got "
+                                 f"{self.parabolic_extrema!r}")
         if self.library not in LIBRARIES:
             raise ParameterError(f"library must be one of {list(LIBRARIES)}, got "
                                  f"{self.library!r}")
@@ -115,8 +122,14 @@ def _count_extrema(x: np.ndarray) -> int:
     return int(np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])))
 
 
-def sift(x: np.ndarray, max_imfs: int, library: str = "emd") -> tuple[np.ndarray, np.ndarray]:
+def sift(x: np.ndarray, max_imfs: int, library: str = "emd",
+         parabolic_extrema: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """EMD of ``x``: return (imfs (n_imf, n), residue (n,)), highest frequency first.
+
+    With ``parabolic_extrema`` (``emd`` only) each extremum is moved to the vertex of the
+    parabola through it and its neighbours before the envelopes are drawn; at 1.28 Hz a wave has
+    only 6-10 samples and sample-located extrema modulate the envelopes (a 0.6 rad/s tone then
+    comes out with 0.8 % IF ripple instead of 0.03 %).
 
     Raises
     ------
@@ -132,7 +145,9 @@ def sift(x: np.ndarray, max_imfs: int, library: str = "emd") -> tuple[np.ndarray
         with warnings.catch_warnings():
             # emd's residual-energy test calls np.log10(where=...) without out=; harmless here
             warnings.simplefilter("ignore", UserWarning)
-            out = emd.sift.sift(x, max_imfs=max_imfs)
+            extrema_opts = ({"parabolic_extrema": True, "method": "numpypad"}
+                            if parabolic_extrema else None)
+            out = emd.sift.sift(x, max_imfs=max_imfs, extrema_opts=extrema_opts)
         # emd appends the final residue as the last column whenever it is not exactly zero
         residual = x - out.sum(axis=1) if out.shape[1] == 1 else out[:, -1]
         imfs = out.T if out.shape[1] == 1 else out[:, :-1].T
@@ -207,7 +222,8 @@ class HHTEstimator:
     def decompose(self, signal: Any, dt_s: float | None = None) -> xr.Dataset:
         """EMD of a record: Dataset with ``imfs`` (imf, time), ``residue`` and energy fractions."""
         y, time_s, dt = as_signal(signal, dt_s, method=self.method, min_samples=_MIN_SAMPLES)
-        imfs, residual = sift(y, self.n_imfs_cap(y.size), self.config.library)
+        imfs, residual = sift(y, self.n_imfs_cap(y.size), self.config.library,
+                            self.config.parabolic_extrema)
         energy = np.sum(imfs * imfs, axis=1) / np.sum(y * y)
         return xr.Dataset(
             {"imfs": (("imf", "time"), imfs, {"units": "", "long_name": "intrinsic mode function"}),
@@ -223,7 +239,7 @@ class HHTEstimator:
         """Instantaneous frequency, amplitude and phase of the dominant IMF of a record."""
         y, time_s, dt = as_signal(signal, dt_s, method=self.method, min_samples=_MIN_SAMPLES)
         cap = self.n_imfs_cap(y.size)
-        imfs, _ = sift(y, cap, self.config.library)
+        imfs, _ = sift(y, cap, self.config.library, self.config.parabolic_extrema)
         energy = np.sum(imfs * imfs, axis=1) / np.sum(y * y)
         d = int(np.argmax(energy))
         z, n_fallback = analytic_signal(imfs[d], int(round(self.config.pad_s / dt)))
