@@ -1,0 +1,566 @@
+"""Sweeps over many records (and estimator parameters) on dask.distributed, into a Zarr store.
+
+One task is one record under one configuration: all combinations (estimator × controller ×
+constraint) of the record run in the task, so its excitation force and estimates are computed
+once. Tasks run on a dask ``LocalCluster`` (worker processes, one thread each) or on a running
+cluster reached by its scheduler address. The client process keeps a bounded number of tasks
+in flight, loads each record just before submitting it (workers need no access to the files),
+and is the only writer of the store: results are buffered and committed in small blocks
+(:mod:`wectune.study.sweep_store` describes the commit protocol).
+
+Resuming: every record is keyed by its content hash and every configuration by a hash of the
+configuration, the hydrodynamic database and the wectune version. A re-run skips the records its
+configuration's group already holds; a changed configuration goes to a group of its own, so
+results of different configurations are never mixed.
+
+Failures: a record whose computation raises (bad data: :class:`~wectune.errors.DataError`, or
+any other exception) is stored with status ``failed`` and the reason, and the sweep goes on. A
+record whose file cannot be read is stored the same way, keyed by a hash of its bytes. A
+worker that dies has its tasks rerun elsewhere by the scheduler (``retries`` more for tasks
+that fail outright); a task lost despite that is not stored and is run by the next re-run.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import datetime as _dt
+import hashlib
+import itertools
+import json
+import logging
+import math
+import os
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator
+
+import numpy as np
+
+from wectune.errors import ConfigError, DataError, WectuneError
+from wectune.study.sweep_store import RecordOutcome, SweepGroup, SweepStore
+
+log = logging.getLogger(__name__)
+
+#: Signature of the per-record unit of work: ``run_fn(record, cfg, db, rss) -> RecordResult``.
+RunFn = Callable[[Any, Any, Any, Any], Any]
+#: Signature of the per-worker context: ``context_fn(cfg) -> (db, rss)`` (cached per worker).
+ContextFn = Callable[[Any], tuple]
+
+# ---------------------------------------------------------------------------------------------
+# configuration identity and parameter grids
+
+
+def sweep_config_hash(cfg, database_hash: str, version: str) -> str:
+    """Key of a configuration's group: configuration, database content and wectune version.
+
+    Parameters
+    ----------
+    cfg : StudyConfig
+        The configuration (its ``content_hash`` leaves out records, outputs and name).
+    database_hash : str
+        ``HydroDatabase.content_hash()`` of the database the configuration names.
+    version : str
+        wectune version (a new version may change numbers: its results are kept apart).
+    """
+    text = json.dumps({"config": cfg.content_hash(), "database": database_hash,
+                       "wectune": version}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def load_param_grid(path: str | os.PathLike, cfg) -> list[dict[str, dict[str, Any]]]:
+    """Read a parameter grid (TOML) and return its points, crossed in full.
+
+    The file has one table per estimator of the configuration (by its ``name``), each key a
+    parameter of that estimator with an array of values::
+
+        [FLL]
+        gamma = [0.08, 0.16, 0.32]
+        kappa = [1.0, 1.4142]
+
+        [EKF]
+        q_omega = [1e-5, 1e-4]
+
+    gives 3 × 2 × 2 = 12 points. Each point is ``{estimator name: {param: value}}``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the key: unknown estimator, empty or non-array values, a value
+        the estimator refuses.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: parameter grid file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read parameter grid: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    by_name = {e.name: e for e in cfg.estimators}
+    axes: list[tuple[str, str, list]] = []
+    for est_name, table in data.items():
+        if est_name not in by_name:
+            raise ConfigError(f"{path}: key '{est_name}': no estimator of that name in the "
+                              f"configuration (have {', '.join(by_name)})")
+        if by_name[est_name].method == "constant":
+            raise ConfigError(f"{path}: key '{est_name}': a constant-tuned baseline has no "
+                              "parameters to sweep")
+        if not isinstance(table, dict) or not table:
+            raise ConfigError(f"{path}: key '{est_name}': must be a table of parameter = "
+                              "[values]")
+        for param, values in table.items():
+            key = f"{est_name}.{param}"
+            if not isinstance(values, list) or not values:
+                raise ConfigError(f"{path}: key '{key}': must be a non-empty array of values")
+            if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
+                raise ConfigError(f"{path}: key '{key}': values repeat ({values!r})")
+            axes.append((est_name, param, values))
+    if not axes:
+        raise ConfigError(f"{path}: the parameter grid is empty")
+    points = []
+    for combo in itertools.product(*(values for _, _, values in axes)):
+        point: dict[str, dict[str, Any]] = {}
+        for (est_name, param, _), value in zip(axes, combo):
+            point.setdefault(est_name, {})[param] = value
+        points.append(point)
+    for point in points:
+        _check_point(point, cfg, path)
+    return points
+
+
+def _check_point(point: dict, cfg, path: Path) -> None:
+    """Build each estimator of ``point`` once, so a bad value fails before the sweep starts."""
+    from wectune.estimators import make_estimator
+
+    by_name = {e.name: e for e in cfg.estimators}
+    for est_name, params in point.items():
+        spec = by_name[est_name]
+        merged = {**spec.params, **params}
+        try:
+            make_estimator(spec.method, **merged)
+        except (WectuneError, TypeError, ValueError) as exc:
+            raise ConfigError(f"{path}: key '{est_name}' with {params}: {exc}") from None
+
+
+def apply_grid_point(cfg, point: dict[str, dict[str, Any]]):
+    """Copy of ``cfg`` whose estimators take the parameters of ``point`` (over their own)."""
+    estimators = tuple(
+        dataclasses.replace(e, params={**e.params, **point[e.name]}) if e.name in point else e
+        for e in cfg.estimators)
+    return dataclasses.replace(cfg, estimators=estimators)
+
+
+# ---------------------------------------------------------------------------------------------
+# records on the client
+
+
+def record_info(record) -> dict:
+    """Provenance of a record stored beside its results (source, station, times, quality)."""
+    return record.summary()
+
+
+def unreadable_key(spec: str) -> str:
+    """Key of a record that could not be read: the spec and the bytes of its file."""
+    h = hashlib.sha256(b"unreadable\0" + spec.encode())
+    path = Path(spec.partition("#")[0])
+    with contextlib.suppress(OSError):
+        if path.is_file():
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def default_load(spec: str):
+    """Load one record (``wectune.waves.load_record``)."""
+    from wectune.waves import load_record
+
+    return load_record(spec)
+
+
+# ---------------------------------------------------------------------------------------------
+# the worker side
+
+_CONTEXT_CACHE: dict = {}
+
+
+def default_context(cfg) -> tuple:
+    """Database and radiation state-space of ``cfg``, built once per worker process."""
+    key = (cfg.database, cfg.radiation_rel_tol)
+    if key not in _CONTEXT_CACHE:
+        from wectune.hydro import load_database, radiation_state_space
+
+        db = load_database(None if cfg.database == "shipped" else cfg.database)
+        _CONTEXT_CACHE[key] = (db, radiation_state_space(db, rel_tol=cfg.radiation_rel_tol))
+    return _CONTEXT_CACHE[key]
+
+
+def default_run(record, cfg, db, rss):
+    """The study's per-record unit of work (``wectune.study.runner.run_record``)."""
+    from wectune.study.runner import run_record
+
+    return run_record(record, cfg, db, rss)
+
+
+def run_task(record, cfg, key: str, run_fn: RunFn, context_fn: ContextFn) -> RecordOutcome:
+    """One task: all combinations of one record; a failing record becomes a failed outcome.
+
+    The context (database) is not guarded: if it cannot be built, no record can run, and the
+    error belongs to the sweep, not to this record.
+    """
+    info = record_info(record)
+    db, rss = context_fn(cfg)
+    try:
+        result = run_fn(record, cfg, db, rss)
+        return RecordOutcome.from_dataset(key, result.dataset, info)
+    except Exception as exc:  # noqa: BLE001 - any failure of one record is stored, with its type
+        return RecordOutcome.failure(key, exc, info)
+
+
+# ---------------------------------------------------------------------------------------------
+# the client side
+
+
+@dataclass
+class GroupPlan:
+    """One configuration of the sweep and its group in the store."""
+
+    cfg: Any
+    config_hash: str
+    parameters: dict
+    group: SweepGroup
+    done: set[str] = field(default_factory=set)
+    buffer: list[RecordOutcome] = field(default_factory=list)
+
+
+@dataclass
+class SweepReport:
+    """What a sweep did.
+
+    Attributes
+    ----------
+    store : str
+        Path of the Zarr store.
+    groups : list of str
+        Group names written (one per configuration / grid point).
+    new_groups : list of str
+        Groups this run created.
+    n_tasks : int
+        Record × configuration pairs this run considered.
+    n_skipped : int
+        Pairs already in the store.
+    n_done, n_failed : int
+        Pairs this run committed as ok / failed.
+    n_lost : int
+        Tasks lost to the cluster (workers died too often); the next run does them.
+    elapsed_s : float
+        Wall-clock time of the run, s.
+    """
+
+    store: str
+    groups: list[str]
+    new_groups: list[str]
+    n_tasks: int = 0
+    n_skipped: int = 0
+    n_done: int = 0
+    n_failed: int = 0
+    n_lost: int = 0
+    lost: list[str] = field(default_factory=list)
+    elapsed_s: float = 0.0
+
+    @property
+    def rate_per_s(self) -> float:
+        """Records computed per second of wall clock (skipped ones excluded)."""
+        n = self.n_done + self.n_failed
+        return n / self.elapsed_s if self.elapsed_s > 0 else math.nan
+
+    def as_dict(self) -> dict:
+        out = dataclasses.asdict(self)
+        out["rate_per_s"] = self.rate_per_s
+        return out
+
+
+def _group_meta(cfg, parameters: dict, database_hash: str, version: str) -> dict:
+    from wectune.study.config import config_to_json
+
+    return {
+        "config": config_to_json(cfg),
+        "database_hash": database_hash,
+        "wectune_version": version,
+        "parameters": json.dumps(parameters, sort_keys=True),
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+def plan_groups(store: SweepStore, cfgs: list[tuple[Any, dict]], database_hash: str,
+                version: str) -> tuple[list[GroupPlan], list[str]]:
+    """Open (or create) the group of each configuration; returns plans and new group names."""
+    existing = {g.name for g in store.groups()}
+    plans, new = [], []
+    for cfg, params in cfgs:
+        chash = sweep_config_hash(cfg, database_hash, version)
+        meta = _group_meta(cfg, params, database_hash, version)
+        group = store.group(chash, meta)
+        if group.name not in existing:
+            new.append(group.name)
+        plans.append(GroupPlan(cfg=cfg, config_hash=chash, parameters=params, group=group,
+                               done=set(group.committed_keys())))
+    return plans, new
+
+
+class _Progress:
+    """Rich progress bar with done / failed / rate (quiet when disabled)."""
+
+    def __init__(self, enabled: bool, total: int) -> None:
+        self._progress = None
+        self._t0 = time.perf_counter()
+        self.done = 0
+        self.failed = 0
+        self.total = total
+        if not enabled:
+            return
+        from rich.console import Console
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                   TimeElapsedColumn, TimeRemainingColumn)
+
+        self._progress = Progress(
+            TextColumn("sweep"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("ok [green]{task.fields[ok]}[/] failed [red]{task.fields[failed]}[/]"),
+            TextColumn("{task.fields[rate]:.2f} rec/s"), TimeElapsedColumn(),
+            TextColumn("eta"), TimeRemainingColumn(),
+            console=Console(stderr=True), transient=False)
+        self._task = self._progress.add_task("sweep", total=total, ok=0, failed=0, rate=0.0)
+        self._progress.start()
+
+    def advance(self, failed: bool) -> None:
+        if failed:
+            self.failed += 1
+        else:
+            self.done += 1
+        if self._progress is not None:
+            elapsed = time.perf_counter() - self._t0
+            rate = (self.done + self.failed) / elapsed if elapsed > 0 else 0.0
+            self._progress.update(self._task, advance=1, ok=self.done, failed=self.failed,
+                                  rate=rate)
+
+    def skip(self) -> None:
+        """One task fewer to run (already in the store)."""
+        self.total -= 1
+        if self._progress is not None:
+            self._progress.update(self._task, total=self.total)
+
+    def close(self) -> None:
+        if self._progress is not None:
+            self._progress.stop()
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None, n_workers: int) -> Iterator[Any]:
+    """A dask Client: on ``scheduler`` (``tcp://HOST:PORT``), or on a new LocalCluster.
+
+    The LocalCluster has ``n_workers`` worker processes with one thread each (the per-record
+    work holds the GIL in numba and numpy loops, so threads would not run in parallel).
+    """
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    if n_workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {n_workers}")
+    cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    try:
+        client = Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+def _tasks(specs: Iterable[str], plans: list[GroupPlan], load_fn: Callable,
+           report: SweepReport, on_unreadable: Callable,
+           bar: "_Progress") -> Iterator[tuple[Any, GroupPlan, str]]:
+    """(record, plan, key) still to run, loading each record once for all its configurations."""
+    for spec in specs:
+        try:
+            record = load_fn(spec)
+        except WectuneError as exc:
+            key = unreadable_key(spec)
+            for plan in plans:
+                report.n_tasks += 1
+                if key in plan.done:
+                    report.n_skipped += 1
+                    bar.skip()
+                    continue
+                plan.done.add(key)
+                on_unreadable(plan, RecordOutcome.failure(key, exc, {"source": spec}))
+            continue
+        key = record.content_hash()
+        for plan in plans:
+            report.n_tasks += 1
+            if key in plan.done:
+                report.n_skipped += 1
+                bar.skip()
+                continue
+            # marked at submission: the same content under two names is run once
+            plan.done.add(key)
+            yield record, plan, key
+
+
+def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
+              grid: list[dict] | None = None, scheduler: str | None = None,
+              n_workers: int = 2, window: int | None = None, retries: int = 2,
+              flush_records: int = 32, flush_seconds: float = 2.0, progress: bool = False,
+              run_fn: RunFn = default_run, context_fn: ContextFn = default_context,
+              load_fn: Callable = default_load, database_hash: str | None = None,
+              client=None) -> SweepReport:
+    """Run every record of ``specs`` under ``cfg`` (and each grid point) into a Zarr store.
+
+    Parameters
+    ----------
+    cfg : StudyConfig
+        The configuration (its records are ignored: ``specs`` are the records).
+    store_path : path
+        Zarr store (created if missing). Results already in it are kept and skipped.
+    specs : list of str
+        Record arguments (files, ``path#block=N``, builtins), in order.
+    grid : list of dict, optional
+        Parameter grid points (:func:`load_param_grid`); each is its own configuration group.
+    scheduler : str, optional
+        Address of a running dask scheduler; None starts a LocalCluster of ``n_workers``.
+    window : int, optional
+        Tasks in flight at once (default 4 per worker): bounds the client's memory.
+    retries : int
+        Extra attempts of a task that fails outright on the cluster.
+    flush_records, flush_seconds : int, float
+        Commit buffered results every so many records or seconds, whichever comes first.
+    progress : bool
+        Show a progress bar on stderr.
+    run_fn, context_fn, load_fn : callable
+        The unit of work, the per-worker context and the record loader (defaults: the
+        study's ``run_record``, the configuration's database, ``load_record``).
+    database_hash : str, optional
+        Content hash of the database (default: load it here and hash it).
+    client : distributed.Client, optional
+        Use this client instead of creating one (``scheduler`` and ``n_workers`` ignored).
+
+    Returns
+    -------
+    SweepReport
+    """
+    from wectune import __version__
+
+    t0 = time.perf_counter()
+    if database_hash is None:
+        database_hash = _database_hash(cfg)
+    cfgs = [(cfg, {})] if not grid else [(apply_grid_point(cfg, p), p) for p in grid]
+    store = SweepStore(store_path)
+    plans, new_groups = plan_groups(store, cfgs, database_hash, __version__)
+    report = SweepReport(store=str(store_path), groups=[p.group.name for p in plans],
+                         new_groups=new_groups)
+    bar = _Progress(progress, total=len(specs) * len(plans))
+    last_flush = [time.perf_counter()]
+
+    def flush(force: bool = False) -> None:
+        pending = sum(len(p.buffer) for p in plans)
+        if not pending:
+            return
+        if not force and pending < flush_records and \
+                time.perf_counter() - last_flush[0] < flush_seconds:
+            return
+        for plan in plans:
+            if plan.buffer:
+                plan.group.append(plan.buffer)
+                plan.buffer = []
+        last_flush[0] = time.perf_counter()
+
+    def accept(plan: GroupPlan, outcome: RecordOutcome) -> None:
+        plan.buffer.append(outcome)
+        if outcome.status == "ok":
+            report.n_done += 1
+        else:
+            report.n_failed += 1
+        bar.advance(outcome.status != "ok")
+        flush()
+
+    try:
+        tasks = _tasks(specs, plans, load_fn, report, accept, bar)
+        first = next(tasks, None)
+        if first is not None:  # nothing to run: no cluster to start
+            with contextlib.ExitStack() as stack:
+                if client is None:
+                    client = stack.enter_context(dask_client(scheduler, n_workers))
+                _drive(client, itertools.chain([first], tasks), accept, report, window,
+                       retries, run_fn, context_fn)
+    finally:
+        # Results that arrived are valid whatever stopped the sweep: commit them.
+        try:
+            flush(force=True)
+        finally:
+            bar.close()
+            report.elapsed_s = time.perf_counter() - t0
+    return report
+
+
+def _drive(client, tasks: Iterator, accept: Callable, report: SweepReport, window: int | None,
+           retries: int, run_fn: RunFn, context_fn: ContextFn) -> None:
+    """Keep at most ``window`` tasks in flight; hand each outcome to ``accept`` as it lands."""
+    from distributed import as_completed
+
+    if window is None:
+        n_workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
+        window = 4 * n_workers
+    inflight: dict[Any, tuple[GroupPlan, str]] = {}
+    # Results are fetched by as_completed in the background (one round trip per result
+    # would cost the client more than a record's bookkeeping).
+    ac = as_completed(with_results=True, raise_errors=False)
+
+    def top_up() -> None:
+        while len(inflight) < window:
+            item = next(tasks, None)
+            if item is None:
+                return
+            record, plan, key = item
+            fut = client.submit(run_task, record, plan.cfg, key, run_fn, context_fn,
+                                key=f"wectune-record-{plan.config_hash[:12]}-{key[:24]}",
+                                retries=retries, pure=False)
+            inflight[fut] = (plan, key)
+            ac.add(fut)
+
+    try:
+        top_up()
+        for fut, result in ac:
+            plan, key = inflight.pop(fut)
+            if fut.status == "finished" and isinstance(result, RecordOutcome):
+                accept(plan, result)
+            else:
+                # The cluster lost the task (a worker died too often, or it was cancelled):
+                # not stored, so the next run does it.
+                exc = result[1] if isinstance(result, tuple) else result
+                plan.done.discard(key)
+                report.n_lost += 1
+                report.lost.append(f"{key[:12]}: {type(exc).__name__}: {exc}")
+                log.warning("task for record %s lost: %s", key[:12], exc)
+            fut.release()
+            top_up()
+    finally:
+        for fut in list(inflight):
+            fut.cancel()
+
+
+def _database_hash(cfg) -> str:
+    from wectune.hydro import load_database
+
+    db = load_database(None if cfg.database == "shipped" else cfg.database)
+    return db.content_hash()

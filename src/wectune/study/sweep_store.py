@@ -1,0 +1,405 @@
+"""The Zarr store of a sweep: per-record results along a ``record`` dimension, written safely.
+
+Layout of ``OUT.zarr``::
+
+    OUT.zarr/                       root group, attrs["wectune_sweep_store"] = format version
+      cfg-<hash16>/                 one group per configuration (config + database + version)
+        attrs["wectune_sweep"]      configuration, its hash, provenance, ``n_committed``
+        record_key  (record)        content hash of the record (the key of a slot)
+        status      (record)        "ok" or "failed"
+        reason      (record)        why a record failed ("" when ok)
+        source, quality, ...        provenance of each record (quality log as JSON)
+        estimator, controller, constraint      coordinates of the combinations
+        <metric>    (record, estimator, controller, constraint)
+        <statistic> (record)
+
+Commit protocol (one writer, the sweep's client process). Slots ``[0, n_committed)`` are the
+committed records; anything beyond is scratch. A flush (1) grows the arrays if needed, (2)
+writes the new records' data into slots ``n_committed ...``, and only then (3) rewrites the
+group attributes with the new ``n_committed``. Zarr's local store writes every object through a
+temporary file and an atomic rename, so each step leaves every object either old or new: a kill
+before (3) leaves scratch data that the next flush overwrites, a kill during (3) leaves the old
+count. Readers never see a partly written record, and a record is committed at most once.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+import zarr
+
+from wectune.errors import ConfigError, DataError
+
+#: Version of the store layout written here.
+STORE_FORMAT = 1
+#: Records per chunk along ``record`` (about 32 kB per float metric of 16 combinations).
+RECORD_CHUNK = 256
+#: Dimensions a per-record dataset may carry (in this order).
+COMBINATION_DIMS = ("estimator", "controller", "constraint")
+#: Per-record bookkeeping variables (strings) present in every group.
+RECORD_TEXT_VARS = ("record_key", "record_status", "record_reason", "record_source",
+                    "record_station", "record_start_time", "record_quality")
+#: Per-record bookkeeping variables (numbers) present in every group.
+RECORD_NUMBER_VARS = {"record_fs_hz": "Hz", "record_n_samples": "1", "record_duration_s": "s"}
+RESERVED_VARS = frozenset(RECORD_TEXT_VARS) | frozenset(RECORD_NUMBER_VARS)
+#: Attribute marking an array as a coordinate stored once (not along ``record``).
+STATIC_ATTR = "wectune_static_coordinate"
+
+
+@dataclass
+class RecordOutcome:
+    """Plain-data result of one record (what a worker sends back to the writer).
+
+    Attributes
+    ----------
+    key : str
+        Record content hash (or, for a file that could not be read, a hash of its bytes).
+    status : str
+        ``"ok"`` or ``"failed"``.
+    reason : str
+        ``"<ExceptionType>: message"`` for a failed record, else ``""``.
+    info : dict
+        Provenance: source, station, start_time, fs_hz, n_samples, duration_s, quality (list).
+    variables : dict
+        name -> (dims, values, attrs) of the record's dataset (empty when failed).
+    coords : dict
+        name -> labels of the combination dimensions (empty when failed).
+    static : dict
+        name -> (dims, values) of other coordinates along those dimensions (e.g. ``fmax_N``
+        of each constraint): the same for every record, stored once.
+    """
+
+    key: str
+    status: str
+    reason: str = ""
+    info: dict = field(default_factory=dict)
+    variables: dict = field(default_factory=dict)
+    coords: dict = field(default_factory=dict)
+    static: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_dataset(cls, key: str, dataset: xr.Dataset, info: dict) -> "RecordOutcome":
+        """Take the variables of a per-record dataset (dims within estimator × controller × constraint)."""
+        variables = {}
+        for name, var in dataset.data_vars.items():
+            if name in RESERVED_VARS:
+                raise DataError(f"per-record result variable {name!r}: the name is reserved "
+                                "for the sweep store's bookkeeping")
+            if any(d not in COMBINATION_DIMS for d in var.dims):
+                raise DataError(f"per-record result variable {name!r} has dims {var.dims}; "
+                                f"only {COMBINATION_DIMS} are allowed")
+            variables[str(name)] = (tuple(var.dims), np.asarray(var.values),
+                                    {k: v for k, v in var.attrs.items() if k == "units"})
+        coords = {d: [str(v) for v in dataset[d].values] for d in COMBINATION_DIMS
+                  if d in dataset.dims}
+        static = {}
+        for name, coord in dataset.coords.items():
+            if name in dataset.dims:
+                continue
+            if any(d not in COMBINATION_DIMS for d in coord.dims):
+                raise DataError(f"per-record result coordinate {name!r} has dims "
+                                f"{coord.dims}; only {COMBINATION_DIMS} are allowed")
+            static[str(name)] = (tuple(coord.dims), np.asarray(coord.values))
+        return cls(key=key, status="ok", info=info, variables=variables, coords=coords,
+                   static=static)
+
+    @classmethod
+    def failure(cls, key: str, exc: BaseException, info: dict) -> "RecordOutcome":
+        return cls(key=key, status="failed", reason=f"{type(exc).__name__}: {exc}", info=info)
+
+
+def _store_kind(dtype: np.dtype) -> tuple[Any, Any]:
+    """Zarr dtype and fill value for an array of numpy ``dtype``."""
+    if dtype.kind == "f":
+        return "f8", np.nan
+    if dtype.kind in "iu":
+        # Failed records have no value: -1 marks "none" for the counts the simulator returns.
+        return "i8", -1
+    if dtype.kind == "b":
+        return "bool", False
+    if dtype.kind in "USO":
+        return str, ""
+    raise DataError(f"cannot store values of dtype {dtype} in a sweep store")
+
+
+class SweepGroup:
+    """One configuration's results in a sweep store (see the module docstring)."""
+
+    def __init__(self, group: zarr.Group) -> None:
+        self._g = group
+        meta = dict(group.attrs.get("wectune_sweep", {}))
+        if not meta:
+            raise DataError(f"{group.store}: group {group.path!r} is not a wectune sweep group")
+        self.meta = meta
+        # labels and static coordinates already checked (read once, not per record)
+        self._known: dict[str, np.ndarray] = {}
+        self._array_names: set[str] | None = None
+
+    # -- reading ---------------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self._g.path.rsplit("/", 1)[-1]
+
+    @property
+    def n_committed(self) -> int:
+        return int(self.meta["n_committed"])
+
+    @property
+    def config_hash(self) -> str:
+        return str(self.meta["config_hash"])
+
+    def committed_keys(self) -> list[str]:
+        """Record keys of the committed slots, in slot order."""
+        n = self.n_committed
+        if n == 0:
+            return []
+        return [str(k) for k in self._g["record_key"][:n]]
+
+    def committed_status(self) -> list[str]:
+        n = self.n_committed
+        return [] if n == 0 else [str(s) for s in self._g["record_status"][:n]]
+
+    # -- writing ---------------------------------------------------------------------------
+    def _capacity(self) -> int:
+        return int(self._g["record_key"].shape[0])
+
+    def _arrays(self) -> dict[str, zarr.Array]:
+        """The arrays along ``record`` (coordinates of the combinations excluded)."""
+        return {name: arr for name, arr in self._g.arrays()
+                if name not in COMBINATION_DIMS and not arr.attrs.get(STATIC_ATTR)}
+
+    def _stored(self, name: str) -> np.ndarray:
+        """Values of a coordinate array (read once, then from memory)."""
+        if name not in self._known:
+            values = np.asarray(self._g[name][:])
+            if _is_text(values.dtype):
+                values = np.array([str(v) for v in values.ravel()],
+                                  dtype=object).reshape(values.shape)
+            self._known[name] = values
+        return self._known[name]
+
+    def _names(self) -> set[str]:
+        if self._array_names is None:
+            self._array_names = {name for name, _ in self._g.arrays()}
+        return self._array_names
+
+    def _check_coordinate(self, name: str, values: np.ndarray, key: str) -> None:
+        stored = self._stored(name)
+        if stored.shape != values.shape or not _same(stored, values):
+            raise DataError(f"record {key[:12]}: coordinate {name!r} = {values.tolist()} "
+                            f"differs from the store's {stored.tolist()}")
+
+    def _ensure_schema(self, outcome: RecordOutcome) -> None:
+        """Create the metric arrays from the first successful record; check coordinates."""
+        names = self._names()
+        coords = {dim: ((dim,), np.array(labels, dtype=object))
+                  for dim, labels in outcome.coords.items()}
+        for name, (dims, values) in {**coords, **outcome.static}.items():
+            if name in names:
+                self._check_coordinate(name, values, outcome.key)
+                continue
+            dtype, fill = _store_kind(values.dtype)
+            attrs = {} if name in coords else {STATIC_ATTR: True}
+            arr = self._g.create_array(name, shape=values.shape,
+                                       chunks=tuple(max(n, 1) for n in values.shape),
+                                       dtype=dtype, fill_value=fill,
+                                       dimension_names=list(dims), attributes=attrs)
+            arr[...] = values
+            names.add(name)
+        capacity = self._capacity()
+        for name, (dims, values, attrs) in outcome.variables.items():
+            if name in names:
+                continue
+            dtype, fill = _store_kind(np.asarray(values).dtype)
+            shape = (capacity,) + tuple(np.shape(values))
+            self._g.create_array(name, shape=shape, chunks=(RECORD_CHUNK,) + shape[1:],
+                                 dtype=dtype, fill_value=fill,
+                                 dimension_names=["record", *dims], attributes=dict(attrs))
+            names.add(name)
+
+    def append(self, outcomes: list[RecordOutcome]) -> int:
+        """Write ``outcomes`` after the committed slots and commit them; returns how many.
+
+        Outcomes whose key is already committed are dropped (a record is stored once).
+        """
+        done = set(self.committed_keys())
+        fresh: list[RecordOutcome] = []
+        for o in outcomes:
+            if o.key not in done:
+                done.add(o.key)
+                fresh.append(o)
+        if not fresh:
+            return 0
+        for o in fresh:
+            if o.status == "ok":
+                self._ensure_schema(o)
+        start = self.n_committed
+        stop = start + len(fresh)
+        arrays = self._arrays()
+        if self._capacity() < stop:
+            for arr in arrays.values():
+                arr.resize((stop,) + arr.shape[1:])
+        for name, arr in arrays.items():
+            arr[start:stop] = self._column(name, arr, fresh)
+        self._commit(stop)
+        return len(fresh)
+
+    def _column(self, name: str, arr: zarr.Array, outcomes: list[RecordOutcome]) -> np.ndarray:
+        """Values of array ``name`` for ``outcomes`` (fill value where a record has none)."""
+        if name in RECORD_TEXT_VARS:
+            return np.array([_text_field(name, o) for o in outcomes], dtype=object)
+        if name in RECORD_NUMBER_VARS:
+            field_name = name.removeprefix("record_")
+            return np.array([float(o.info.get(field_name, np.nan)) for o in outcomes])
+        fill = arr.fill_value
+        block = np.empty((len(outcomes),) + arr.shape[1:],
+                         dtype=object if _is_text(arr.dtype) else arr.dtype)
+        for i, o in enumerate(outcomes):
+            if name in o.variables:
+                values = np.asarray(o.variables[name][1])
+                if values.shape != block.shape[1:]:
+                    raise DataError(f"record {o.key[:12]}: variable {name!r} has shape "
+                                    f"{values.shape}, the store holds {block.shape[1:]}")
+                block[i] = values
+            elif o.status == "ok":
+                raise DataError(f"record {o.key[:12]}: variable {name!r} is missing")
+            else:
+                block[i] = fill.item() if hasattr(fill, "item") else fill
+        return block
+
+    def _commit(self, n: int) -> None:
+        meta = dict(self.meta)
+        meta["n_committed"] = int(n)
+        # One atomic write of the group's zarr.json: the commit point of the flush.
+        self._g.attrs["wectune_sweep"] = meta
+        self.meta = meta
+        # labels and static coordinates already checked (read once, not per record)
+        self._known: dict[str, np.ndarray] = {}
+        self._array_names: set[str] | None = None
+
+    # -- reading as xarray -----------------------------------------------------------------
+    def to_dataset(self, store_path: str | os.PathLike, *, only_ok: bool = False) -> xr.Dataset:
+        """The committed records as an xarray Dataset with dimension ``record``."""
+        ds = xr.open_zarr(store_path, group=self._g.path, consolidated=False, chunks=None,
+                          zarr_format=3)
+        ds = ds.isel(record=slice(0, self.n_committed))
+        for name in list(ds.variables):
+            if _is_text(ds[name].dtype):
+                ds[name] = ds[name].astype(object)
+        static = [name for name, arr in self._g.arrays() if arr.attrs.get(STATIC_ATTR)]
+        ds = ds.set_coords(static)
+        for name in static:
+            ds[name].attrs.pop(STATIC_ATTR, None)
+        ds = ds.assign_coords(record=ds["record_key"].values)
+        ds.attrs = {k: v for k, v in ds.attrs.items() if k != "wectune_sweep"}
+        ds.attrs.update({k: (json.dumps(v) if isinstance(v, (dict, list)) else v)
+                         for k, v in self.meta.items()})
+        if only_ok:
+            ds = ds.isel(record=np.flatnonzero(ds["record_status"].values == "ok"))
+        return ds.load()
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal arrays, NaN equal to NaN."""
+    if a.dtype.kind == "f" or b.dtype.kind == "f":
+        return bool(np.array_equal(a.astype(float), b.astype(float), equal_nan=True))
+    return [str(v) for v in a.ravel()] == [str(v) for v in b.ravel()]
+
+
+def _is_text(dtype: Any) -> bool:
+    return getattr(dtype, "kind", "") in "OUST" or "String" in type(dtype).__name__
+
+
+def _text_field(name: str, o: RecordOutcome) -> str:
+    if name == "record_key":
+        return o.key
+    if name == "record_status":
+        return o.status
+    if name == "record_reason":
+        return o.reason
+    if name == "record_quality":
+        return json.dumps(o.info.get("quality", []), sort_keys=True)
+    value = o.info.get(name.removeprefix("record_"))
+    return "" if value is None else str(value)
+
+
+class SweepStore:
+    """A Zarr directory store holding one group per sweep configuration."""
+
+    def __init__(self, path: str | os.PathLike, *, create: bool = True) -> None:
+        self.path = Path(path)
+        if not self.path.exists():
+            if not create:
+                raise DataError(f"{self.path}: no such sweep store")
+            self._root = zarr.open_group(str(self.path), mode="w", zarr_format=3)
+            self._root.attrs["wectune_sweep_store"] = STORE_FORMAT
+            return
+        try:
+            self._root = zarr.open_group(str(self.path), mode="r+" if create else "r",
+                                         zarr_format=3)
+        except Exception as exc:  # zarr raises several types for a folder that is not a store
+            raise DataError(f"{self.path}: not a Zarr store ({type(exc).__name__}: {exc})") from exc
+        fmt = self._root.attrs.get("wectune_sweep_store")
+        if fmt is None:
+            raise DataError(f"{self.path}: a Zarr store but not a wectune sweep store")
+        if int(fmt) != STORE_FORMAT:
+            raise DataError(f"{self.path}: sweep store format {fmt}, this wectune reads "
+                            f"{STORE_FORMAT}")
+
+    def groups(self) -> list[SweepGroup]:
+        """All configuration groups, by name."""
+        return [SweepGroup(g) for _, g in sorted(self._root.groups(), key=lambda kv: kv[0])]
+
+    def group(self, config_hash: str, meta: dict) -> SweepGroup:
+        """The group of ``config_hash``, created with ``meta`` if it does not exist.
+
+        An existing group whose stored configuration differs from ``meta["config"]`` means a
+        hash collision or a tampered store: refused rather than mixed.
+        """
+        name = group_name(config_hash)
+        if name in self._root:
+            grp = SweepGroup(self._root[name])
+            if grp.config_hash != config_hash or grp.meta.get("config") != meta.get("config"):
+                raise ConfigError(f"{self.path}: group {name} holds another configuration; "
+                                  "refusing to mix results")
+            return grp
+        g = self._root.create_group(name)
+        for var in RECORD_TEXT_VARS:
+            g.create_array(var, shape=(0,), chunks=(RECORD_CHUNK,), dtype=str, fill_value="",
+                           dimension_names=["record"])
+        for var, units in RECORD_NUMBER_VARS.items():
+            g.create_array(var, shape=(0,), chunks=(RECORD_CHUNK,), dtype="f8",
+                           fill_value=np.nan, dimension_names=["record"],
+                           attributes={"units": units})
+        g.attrs["wectune_sweep"] = {**meta, "config_hash": config_hash, "n_committed": 0}
+        return SweepGroup(g)
+
+    def find(self, name_or_hash: str | None) -> SweepGroup:
+        """The group named (or whose configuration hash starts with) ``name_or_hash``.
+
+        ``None`` selects the only group; a store with several groups needs a choice.
+        """
+        groups = self.groups()
+        if not groups:
+            raise DataError(f"{self.path}: the sweep store holds no results yet")
+        if name_or_hash is None:
+            if len(groups) > 1:
+                names = ", ".join(g.name for g in groups)
+                raise ConfigError(f"{self.path}: several configurations ({names}); choose one "
+                                  "with --group")
+            return groups[0]
+        for g in groups:
+            if g.name == name_or_hash or g.config_hash.startswith(name_or_hash.removeprefix("cfg-")):
+                return g
+        raise ConfigError(f"{self.path}: no group {name_or_hash!r} "
+                          f"(have {', '.join(g.name for g in groups)})")
+
+
+def group_name(config_hash: str) -> str:
+    """Name of the group holding configuration ``config_hash``."""
+    return f"cfg-{config_hash[:16]}"
