@@ -91,8 +91,8 @@ def test_two_wave_fll_instantaneous_locks_to_dominant_tone(two_wave):
 @pytest.mark.parametrize("cls,params", [(EKFEstimator, {}), (FLLEstimator, {}),
                                         (FLLEstimator, {"gain": "instantaneous"}),
                                         (FLLEstimator, {"gain": "normalised",
-                                                        "input_scale": 2.0e5}),
-                                        (EKFEstimator, {"input_scale": 2.0e5})])
+                                                        "input_scale": 8.1e5}),
+                                        (EKFEstimator, {"input_scale": 8.1e5})])
 def test_chunked_equals_whole_record(two_wave, cls, params):
     t, fe, _, _ = two_wave
     whole = cls(**params).estimate(fe, DT_BUOY_S)
@@ -175,3 +175,9 @@ def test_ekf_covariance_stays_positive_definite(two_wave):
     est.update(fe)
     assert np.all(np.linalg.eigvalsh(est._P) > 0.0)
     assert math.isfinite(est._x[2])
+
+
+def test_divergence_is_an_error_not_nan(two_wave):
+    t, fe, _, _ = two_wave
+    with pytest.raises(ParameterError, match="diverged"):
+        make_estimator("fll", gain="normalised", input_scale=1.0).estimate(fe, DT_BUOY_S)

@@ -146,7 +146,8 @@ def ekf_kernel(y, dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux,
     """Run the EKF over ``y`` in place; x, P hold the prior for the next sample.
 
     ``aux`` = [running power, samples seen, clamped count]; all state arrays are updated so the
-    next call continues exactly where this one stopped.
+    next call continues exactly where this one stopped. Returns the index of the first sample
+    at which the state became non-finite, or -1.
     """
     T = np.empty((3, 3))
     M = np.empty((3, 3))
@@ -176,6 +177,8 @@ def ekf_kernel(y, dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux,
                 for m in range(3):
                     acc += M[i, m] * T[j, m]
                 P[i, j] = acc + K[i] * R * K[j]
+        if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2])):
+            return k
         if x[2] < omega_lo:
             x[2] = omega_lo
             aux[_NCLAMP] += 1.0
@@ -219,6 +222,7 @@ def ekf_kernel(y, dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux,
                 v = 0.5 * (P[i, j] + P[j, i])
                 P[i, j] = v
                 P[j, i] = v
+    return -1
 
 
 class EKFEstimator:
@@ -273,8 +277,11 @@ class EKFEstimator:
         w = np.empty_like(y)
         a = np.empty_like(y)
         p = np.empty_like(y)
-        ekf_kernel(y, self._dt, self._x, self._P, self._Q, self.config.r, self._lo, self._hi,
-                   self._scale, self.config.scale_tau_s, self._aux, w, a, p)
+        bad = ekf_kernel(y, self._dt, self._x, self._P, self._Q, self.config.r, self._lo,
+                         self._hi, self._scale, self.config.scale_tau_s, self._aux, w, a, p)
+        if bad >= 0:
+            raise ParameterError(f"ekf diverged at chunk sample {bad} (non-finite state); check "
+                                 "input_scale, r and the covariances")
         return w, a, p
 
     def update(self, chunk: Any) -> np.ndarray:

@@ -111,7 +111,10 @@ _XI, _NU, _W, _UPREV, _POW, _COUNT, _NCLAMP = range(7)
 @njit(cache=True)
 def fll_kernel(u_in, dt, state, kappa, gamma, gain_code, tau, scale, omega_lo, omega_hi,
                out_omega, out_amp, out_phase):
-    """Run the SOGI-FLL over ``u_in`` in place on ``state`` (see the module layout)."""
+    """Run the SOGI-FLL over ``u_in`` in place on ``state`` (see the module layout).
+
+    Returns the index of the first sample at which the loop diverged (non-finite state), or -1.
+    """
     h = 0.5 * dt
     for k in range(u_in.size):
         u = u_in[k] / scale
@@ -138,6 +141,8 @@ def fll_kernel(u_in, dt, state, kappa, gamma, gain_code, tau, scale, omega_lo, o
         else:
             g = gamma * kappa * w / p_inst if p_inst > 0.0 else 0.0
         w = w - dt * g * eps * xq
+        if not (math.isfinite(w) and math.isfinite(xi_n) and math.isfinite(nu_n)):
+            return k
         if w < omega_lo:
             w = omega_lo
             state[_NCLAMP] += 1.0
@@ -151,6 +156,7 @@ def fll_kernel(u_in, dt, state, kappa, gamma, gain_code, tau, scale, omega_lo, o
         out_omega[k] = w
         out_amp[k] = scale * math.sqrt(p_inst)
         out_phase[k] = math.atan2(xq, xi_n)
+    return -1
 
 
 class FLLEstimator:
@@ -214,8 +220,15 @@ class FLLEstimator:
         a = np.empty_like(u)
         p = np.empty_like(u)
         cfg = self.config
-        fll_kernel(u, self._dt, self._state, cfg.kappa, cfg.gamma, _GAIN_CODE[cfg.gain],
-                   cfg.power_tau_s, self._scale, self._lo, self._hi, w, a, p)
+        state_before = self._state.copy()
+        bad = fll_kernel(u, self._dt, self._state, cfg.kappa, cfg.gamma, _GAIN_CODE[cfg.gain],
+                         cfg.power_tau_s, self._scale, self._lo, self._hi, w, a, p)
+        if bad >= 0:
+            self._state = state_before
+            raise ParameterError(f"fll diverged at chunk sample {bad} (gain={cfg.gain!r}, "
+                                 f"gamma={cfg.gamma}, input_scale={self._scale:.6g}): the loop "
+                                 "gain is too high for this input; with gain='normalised' the "
+                                 "input must be scaled to about unit amplitude")
         return w, a, p
 
     def update(self, chunk: Any) -> np.ndarray:
