@@ -90,8 +90,11 @@ def make_body(spec: CylinderSpec):
                                       axial_symmetry=True, name="cylinder").immersed_part()
     lid = None
     if spec.lid:
+        # Upward normal on purpose: mesh_disk keeps its rotation symmetry only in its native
+        # orientation (a rotated disk loses it, and the whole solve falls back to dense
+        # matrices); FloatingBody flips the lid's normals itself.
         lid = cpt.mesh_disk(radius=spec.radius_m, center=(0.0, 0.0, spec.lid_z_m),
-                            normal=(0.0, 0.0, -1.0), resolution=(nr, ntheta),
+                            normal=(0.0, 0.0, 1.0), resolution=(nr, ntheta),
                             axial_symmetry=True, name="lid")
     return cpt.FloatingBody(mesh=hull, lid_mesh=lid, dofs=cpt.rigid_body_dofs(only=[DOF]),
                             center_of_mass=(0.0, 0.0, -spec.draught_m / 2),
