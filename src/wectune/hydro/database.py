@@ -221,7 +221,7 @@ def _interp_clamped(x: np.ndarray, xp: np.ndarray, fp: np.ndarray, above: float 
     return np.where(x > xp[-1], above, out)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class HydroDatabase:
     """Hydrodynamic database of a body in heave (frequency-domain coefficients).
 
@@ -250,6 +250,11 @@ class HydroDatabase:
         # Capytaine's exp(-iωt) convention -> the exp(+iωt) convention of the public API.
         object.__setattr__(self, "_He", np.conj(np.asarray(ds["excitation_force"].values,
                                                            dtype=complex)))
+
+    def __repr__(self) -> str:
+        return (f"HydroDatabase(source={self.source!r}, omega {self.omega_min:g}.."
+                f"{self.omega_max:g} rad/s x {self._omega.size}, r = {self.radius_m:g} m, "
+                f"d = {self.draught_m:g} m, m = {self.mass_kg:g} kg)")
 
     # ---- construction -----------------------------------------------------------------------
 
