@@ -159,7 +159,11 @@ def apply_grid_point(cfg, point: dict[str, dict[str, Any]]):
 
 def record_info(record) -> dict:
     """Provenance of a record stored beside its results (source, station, times, quality)."""
-    return record.summary()
+    from wectune.study.runner import default_label
+
+    info = record.summary()
+    info["label"] = default_label(record.source)
+    return info
 
 
 def unreadable_key(spec: str) -> str:
@@ -213,6 +217,9 @@ def run_task(record, cfg, key: str, run_fn: RunFn, context_fn: ContextFn) -> Rec
     db, rss = context_fn(cfg)
     try:
         result = run_fn(record, cfg, db, rss)
+        attrs = result.dataset.attrs
+        info["label"] = str(attrs.get("label", info["label"]))
+        info["mean_after_s"] = float(attrs.get("mean_after_s", math.nan))
         return RecordOutcome.from_dataset(key, result.dataset, info)
     except Exception as exc:  # noqa: BLE001 - any failure of one record is stored, with its type
         return RecordOutcome.failure(key, exc, info)
@@ -246,6 +253,8 @@ class SweepReport:
         Group names written (one per configuration / grid point).
     new_groups : list of str
         Groups this run created.
+    groups_before : list of str
+        Groups the store held before this run.
     n_tasks : int
         Record × configuration pairs this run considered.
     n_skipped : int
@@ -261,6 +270,7 @@ class SweepReport:
     store: str
     groups: list[str]
     new_groups: list[str]
+    groups_before: list[str] = field(default_factory=list)
     n_tasks: int = 0
     n_skipped: int = 0
     n_done: int = 0
@@ -466,9 +476,10 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
         database_hash = _database_hash(cfg)
     cfgs = [(cfg, {})] if not grid else [(apply_grid_point(cfg, p), p) for p in grid]
     store = SweepStore(store_path)
+    before = [g.name for g in store.groups()]
     plans, new_groups = plan_groups(store, cfgs, database_hash, __version__)
     report = SweepReport(store=str(store_path), groups=[p.group.name for p in plans],
-                         new_groups=new_groups)
+                         new_groups=new_groups, groups_before=before)
     bar = _Progress(progress, total=len(specs) * len(plans))
     last_flush = [time.perf_counter()]
 
@@ -564,3 +575,82 @@ def _database_hash(cfg) -> str:
 
     db = load_database(None if cfg.database == "shipped" else cfg.database)
     return db.content_hash()
+
+
+# ---------------------------------------------------------------------------------------------
+# reading a store
+
+#: Metrics the summary averages over records (per combination).
+SUMMARY_METRICS = ("cwr", "energy_absorbed_J", "p2a")
+
+
+def _combination_means(ds) -> list[dict]:
+    """Mean of each summary metric over the records whose run status is "ok"."""
+    rows = []
+    if ds.sizes.get("record", 0) == 0 or "estimator" not in ds.dims:
+        return rows
+    ok = (ds["status"] == "ok") if "status" in ds else None
+    for e in ds["estimator"].values:
+        for c in ds["controller"].values:
+            for k in ds["constraint"].values:
+                sel = dict(estimator=e, controller=c, constraint=k)
+                mask = ok.sel(sel).values if ok is not None else np.ones(ds.sizes["record"], bool)
+                row = {"estimator": str(e), "controller": str(c), "constraint": str(k),
+                       "n_ok": int(mask.sum())}
+                for m in SUMMARY_METRICS:
+                    if m not in ds:
+                        continue
+                    values = ds[m].sel(sel).values[mask]
+                    values = values[np.isfinite(values)]
+                    row[f"{m}_mean"] = float(values.mean()) if values.size else math.nan
+                rows.append(row)
+    return rows
+
+
+def summarize_group(store: SweepStore, group: SweepGroup, max_failures: int = 20) -> dict:
+    """Per-combination means across a group's records, with done / failed counts."""
+    ds = group.to_dataset(store.path)
+    status = ds["record_status"].values if ds.sizes["record"] else np.array([])
+    failed = np.flatnonzero(status == "failed")
+    ok_ds = ds.isel(record=np.flatnonzero(status == "ok"))
+    return {
+        "group": group.name,
+        "config_hash": group.config_hash,
+        "parameters": json.loads(group.meta.get("parameters", "{}")),
+        "wectune_version": group.meta.get("wectune_version"),
+        "records_done": int(ok_ds.sizes["record"]),
+        "records_failed": int(failed.size),
+        "failures": [{"source": str(ds["record_source"].values[i]),
+                      "record_key": str(ds["record_key"].values[i]),
+                      "reason": str(ds["record_reason"].values[i])}
+                     for i in failed[:max_failures]],
+        "combinations": _combination_means(ok_ds),
+    }
+
+
+def summarize_store(path: str | os.PathLike, group: str | None = None) -> dict:
+    """Summary of a sweep store: every group (or the one named), and the totals.
+
+    Returns
+    -------
+    dict
+        ``store``, ``records_done``, ``records_failed`` (totals over the groups shown) and
+        ``groups``: one entry per configuration with ``parameters``, the counts, the first
+        failures with their reasons and ``combinations`` (mean cwr, energy_absorbed_J, p2a
+        over the records of each estimator × controller × constraint, runs with status "ok").
+    """
+    store = SweepStore(path, create=False, read_only=True)
+    groups = [store.find(group)] if group is not None else store.groups()
+    if not groups:
+        raise DataError(f"{path}: the sweep store holds no results yet")
+    parts = [summarize_group(store, g) for g in groups]
+    return {"store": str(path),
+            "records_done": sum(p["records_done"] for p in parts),
+            "records_failed": sum(p["records_failed"] for p in parts),
+            "groups": parts}
+
+
+def open_sweep(path: str | os.PathLike, group: str | None = None, *, only_ok: bool = False):
+    """A group of a sweep store as an xarray Dataset along ``record`` (committed records)."""
+    store = SweepStore(path, create=False, read_only=True)
+    return store.find(group).to_dataset(store.path, only_ok=only_ok)

@@ -39,13 +39,12 @@ from wectune.errors import ConfigError, DataError
 STORE_FORMAT = 1
 #: Records per chunk along ``record`` (about 32 kB per float metric of 16 combinations).
 RECORD_CHUNK = 256
-#: Dimensions a per-record dataset may carry (in this order).
-COMBINATION_DIMS = ("estimator", "controller", "constraint")
 #: Per-record bookkeeping variables (strings) present in every group.
 RECORD_TEXT_VARS = ("record_key", "record_status", "record_reason", "record_source",
-                    "record_station", "record_start_time", "record_quality")
+                    "record_label", "record_station", "record_start_time", "record_quality")
 #: Per-record bookkeeping variables (numbers) present in every group.
-RECORD_NUMBER_VARS = {"record_fs_hz": "Hz", "record_n_samples": "1", "record_duration_s": "s"}
+RECORD_NUMBER_VARS = {"record_fs_hz": "Hz", "record_n_samples": "1", "record_duration_s": "s",
+                      "record_mean_after_s": "s"}
 RESERVED_VARS = frozenset(RECORD_TEXT_VARS) | frozenset(RECORD_NUMBER_VARS)
 #: Attribute marking an array as a coordinate stored once (not along ``record``).
 STATIC_ATTR = "wectune_static_coordinate"
@@ -64,14 +63,14 @@ class RecordOutcome:
     reason : str
         ``"<ExceptionType>: message"`` for a failed record, else ``""``.
     info : dict
-        Provenance: source, station, start_time, fs_hz, n_samples, duration_s, quality (list).
+        Provenance: source, station, start_time, fs_hz, n_samples, duration_s, quality (list),
+        label, mean_after_s.
     variables : dict
-        name -> (dims, values, attrs) of the record's dataset (empty when failed).
-    coords : dict
-        name -> labels of the combination dimensions (empty when failed).
+        name -> (dims, values, attrs) of the record's data variables (empty when failed).
     static : dict
-        name -> (dims, values) of other coordinates along those dimensions (e.g. ``fmax_N``
-        of each constraint): the same for every record, stored once.
+        name -> (dims, values, attrs) of its coordinates (``estimator`` labels, ``fmax_N`` of
+        each constraint, the spectra's ``omega`` grid ...): the same for every record of a
+        configuration, stored once and checked.
     """
 
     key: str
@@ -79,38 +78,30 @@ class RecordOutcome:
     reason: str = ""
     info: dict = field(default_factory=dict)
     variables: dict = field(default_factory=dict)
-    coords: dict = field(default_factory=dict)
     static: dict = field(default_factory=dict)
 
     @classmethod
     def from_dataset(cls, key: str, dataset: xr.Dataset, info: dict) -> "RecordOutcome":
-        """Take the variables of a per-record dataset (dims within estimator × controller × constraint)."""
+        """Take the variables and coordinates of a per-record dataset (no ``record`` dim)."""
+        if "record" in dataset.dims:
+            raise DataError("a per-record result must not have a 'record' dimension")
         variables = {}
         for name, var in dataset.data_vars.items():
             if name in RESERVED_VARS:
                 raise DataError(f"per-record result variable {name!r}: the name is reserved "
                                 "for the sweep store's bookkeeping")
-            if any(d not in COMBINATION_DIMS for d in var.dims):
-                raise DataError(f"per-record result variable {name!r} has dims {var.dims}; "
-                                f"only {COMBINATION_DIMS} are allowed")
-            variables[str(name)] = (tuple(var.dims), np.asarray(var.values),
-                                    {k: v for k, v in var.attrs.items() if k == "units"})
-        coords = {d: [str(v) for v in dataset[d].values] for d in COMBINATION_DIMS
-                  if d in dataset.dims}
-        static = {}
-        for name, coord in dataset.coords.items():
-            if name in dataset.dims:
-                continue
-            if any(d not in COMBINATION_DIMS for d in coord.dims):
-                raise DataError(f"per-record result coordinate {name!r} has dims "
-                                f"{coord.dims}; only {COMBINATION_DIMS} are allowed")
-            static[str(name)] = (tuple(coord.dims), np.asarray(coord.values))
-        return cls(key=key, status="ok", info=info, variables=variables, coords=coords,
-                   static=static)
+            variables[str(name)] = (tuple(var.dims), np.asarray(var.values), _units(var))
+        static = {str(name): (tuple(c.dims), np.asarray(c.values), _units(c))
+                  for name, c in dataset.coords.items()}
+        return cls(key=key, status="ok", info=info, variables=variables, static=static)
 
     @classmethod
     def failure(cls, key: str, exc: BaseException, info: dict) -> "RecordOutcome":
         return cls(key=key, status="failed", reason=f"{type(exc).__name__}: {exc}", info=info)
+
+
+def _units(var) -> dict:
+    return {k: v for k, v in var.attrs.items() if k in ("units", "long_name")}
 
 
 def _store_kind(dtype: np.dtype) -> tuple[Any, Any]:
@@ -170,8 +161,7 @@ class SweepGroup:
 
     def _arrays(self) -> dict[str, zarr.Array]:
         """The arrays along ``record`` (coordinates of the combinations excluded)."""
-        return {name: arr for name, arr in self._g.arrays()
-                if name not in COMBINATION_DIMS and not arr.attrs.get(STATIC_ATTR)}
+        return {name: arr for name, arr in self._g.arrays() if not arr.attrs.get(STATIC_ATTR)}
 
     def _stored(self, name: str) -> np.ndarray:
         """Values of a coordinate array (read once, then from memory)."""
@@ -195,21 +185,19 @@ class SweepGroup:
                             f"differs from the store's {stored.tolist()}")
 
     def _ensure_schema(self, outcome: RecordOutcome) -> None:
-        """Create the metric arrays from the first successful record; check coordinates."""
+        """Create the arrays from the first successful record; check its coordinates."""
         names = self._names()
-        coords = {dim: ((dim,), np.array(labels, dtype=object))
-                  for dim, labels in outcome.coords.items()}
-        for name, (dims, values) in {**coords, **outcome.static}.items():
+        for name, (dims, values, attrs) in outcome.static.items():
             if name in names:
                 self._check_coordinate(name, values, outcome.key)
                 continue
             dtype, fill = _store_kind(values.dtype)
-            attrs = {} if name in coords else {STATIC_ATTR: True}
             arr = self._g.create_array(name, shape=values.shape,
                                        chunks=tuple(max(n, 1) for n in values.shape),
                                        dtype=dtype, fill_value=fill,
-                                       dimension_names=list(dims), attributes=attrs)
-            arr[...] = values
+                                       dimension_names=list(dims),
+                                       attributes={**attrs, STATIC_ATTR: True})
+            arr[...] = values.astype(object) if dtype is str else values
             names.add(name)
         capacity = self._capacity()
         for name, (dims, values, attrs) in outcome.variables.items():
@@ -292,7 +280,7 @@ class SweepGroup:
             if _is_text(ds[name].dtype):
                 ds[name] = ds[name].astype(object)
         static = [name for name, arr in self._g.arrays() if arr.attrs.get(STATIC_ATTR)]
-        ds = ds.set_coords(static)
+        ds = ds.set_coords([n for n in static if n not in ds.dims])
         for name in static:
             ds[name].attrs.pop(STATIC_ATTR, None)
         ds = ds.assign_coords(record=ds["record_key"].values)
@@ -331,7 +319,8 @@ def _text_field(name: str, o: RecordOutcome) -> str:
 class SweepStore:
     """A Zarr directory store holding one group per sweep configuration."""
 
-    def __init__(self, path: str | os.PathLike, *, create: bool = True) -> None:
+    def __init__(self, path: str | os.PathLike, *, create: bool = True,
+                 read_only: bool = False) -> None:
         self.path = Path(path)
         if not self.path.exists():
             if not create:
@@ -340,7 +329,7 @@ class SweepStore:
             self._root.attrs["wectune_sweep_store"] = STORE_FORMAT
             return
         try:
-            self._root = zarr.open_group(str(self.path), mode="r+" if create else "r",
+            self._root = zarr.open_group(str(self.path), mode="r" if read_only else "r+",
                                          zarr_format=3)
         except Exception as exc:  # zarr raises several types for a folder that is not a store
             raise DataError(f"{self.path}: not a Zarr store ({type(exc).__name__}: {exc})") from exc

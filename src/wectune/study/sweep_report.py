@@ -1,0 +1,110 @@
+"""The study's report, tables and figures from a sweep store.
+
+A sweep group holds the same per-record variables as a study's ``results.nc``, along
+``record`` instead of ``sea_state``. :func:`sweep_as_study_dataset` turns one group into the
+study's layout; :func:`write_sweep_report` then calls the study's own claims, tables, figures
+and report code on it (nothing of the report is reimplemented here).
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from wectune.errors import DataError
+from wectune.study.sweep_store import SweepStore
+
+
+def _unique(labels: list[str]) -> list[str]:
+    out, seen = [], {}
+    for label in labels:
+        if label in seen:
+            seen[label] += 1
+            label = f"{label}~{seen[label]}"
+        else:
+            seen[label] = 1
+        out.append(label)
+    return out
+
+
+def sweep_as_study_dataset(ds: xr.Dataset, max_records: int | None = None) -> xr.Dataset:
+    """A sweep group's dataset (``record``) in the study's layout (``sea_state``).
+
+    Records that failed are left out; records are ordered by start time, then source, so the
+    tables read in time order whatever order the cluster finished them in.
+    """
+    ok = np.flatnonzero(ds["record_status"].values == "ok")
+    if ok.size == 0:
+        raise DataError("the sweep group holds no successful record: nothing to report")
+    ds = ds.isel(record=ok)
+    order = np.lexsort((ds["record_source"].values.astype(str),
+                        ds["record_start_time"].values.astype(str)))
+    if max_records is not None:
+        order = order[:max_records]
+    ds = ds.isel(record=order)
+    labels = _unique([str(v) for v in ds["record_label"].values])
+    out = ds.rename({"record": "sea_state"}).assign_coords(sea_state=labels)
+    out["record_hash"] = out["record_key"]
+    out["source"] = out["record_source"]
+    return out.drop_vars([v for v in out.data_vars if str(v).startswith("record_")
+                          and v != "record_hash"])
+
+
+def write_sweep_report(store_path: str | os.PathLike, out: str | os.PathLike, *,
+                       group: str | None = None, max_records: int | None = None) -> dict:
+    """Write report.html, the CSV tables and the figures of a sweep group into ``out``.
+
+    Parameters
+    ----------
+    store_path : path
+        The sweep's Zarr store.
+    out : path
+        Output folder (created).
+    group : str, optional
+        Group name or configuration-hash prefix (needed when the store holds several).
+    max_records : int, optional
+        Report only the first records in time order (per-record tables and bar charts of a
+        year of records are long).
+
+    Returns
+    -------
+    dict
+        Paths: ``report``, ``tables`` (dict), ``figures`` (dict).
+    """
+    from wectune.study.claims import evaluate_claims
+    from wectune.study.figures import make_figures
+    from wectune.study.report import write_report
+    from wectune.study.results import write_tables
+
+    store = SweepStore(store_path, create=False, read_only=True)
+    grp = store.find(group)
+    raw = grp.to_dataset(store.path)
+    failed = np.flatnonzero(raw["record_status"].values == "failed")
+    skipped = [{"record": str(raw["record_source"].values[i]),
+                "reason": str(raw["record_reason"].values[i])} for i in failed]
+    ds = sweep_as_study_dataset(raw, max_records)
+    config = json.loads(grp.meta["config"])
+    two_wave = config.get("outputs", {}).get("two_wave", "two-wave")
+    window = tuple(config.get("outputs", {}).get("timeseries_window_s", (600.0, 120.0)))
+    out = Path(out)
+    figures = make_figures(ds, {}, {}, out / "figures", two_wave=two_wave, window_s=window)
+    tables = write_tables(ds, out / "tables")
+    claims = evaluate_claims(ds, two_wave=two_wave)
+    provenance = {
+        "study_name": config.get("name", "wectune sweep"),
+        "wectune_version": grp.meta.get("wectune_version"),
+        "date_utc": grp.meta.get("created"),
+        "sweep_store": str(store.path),
+        "sweep_group": grp.name,
+        "configuration_sha256": grp.config_hash,
+        "database_sha256": grp.meta.get("database_hash"),
+        "parameters": json.loads(grp.meta.get("parameters", "{}")),
+        "configuration": config,
+        "records_done": int(ds.sizes["sea_state"]),
+        "records_failed": len(skipped),
+    }
+    report = write_report(out / "report.html", ds, claims, figures, provenance, skipped)
+    return {"report": report, "tables": tables, "figures": figures}

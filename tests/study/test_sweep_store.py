@@ -1,0 +1,191 @@
+"""The sweep store's commit protocol: a record is visible once, whole, or not at all.
+
+These tests write synthetic per-record outcomes straight into a store (no cluster) and break
+the writer at each step of a flush, as a kill of the client would, then check what a reader
+and a resumed writer see.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+import zarr
+
+from wectune.errors import ConfigError, DataError
+from wectune.study.sweep_store import RecordOutcome, SweepGroup, SweepStore
+
+DIMS = ("estimator", "controller", "constraint")
+
+
+def _outcome(i: int) -> RecordOutcome:
+    """A deterministic outcome with the runner's layout (metrics, status, stats, coords)."""
+    rng = np.random.default_rng(i)
+    shape = (3, 2, 2)
+    ds = xr.Dataset(
+        {"cwr": (DIMS, rng.random(shape), {"units": "1"}),
+         "energy_absorbed_J": (DIMS, 1e6 * rng.random(shape), {"units": "J"}),
+         "status": (DIMS, np.where(rng.random(shape) > 0.9, "diverged", "ok")),
+         "n_clamped_estimate": (("estimator",), np.arange(3, dtype=np.int64) + i),
+         "wave_spectrum": (("omega",), rng.random(5), {"units": "m^2 s/rad"}),
+         "Hs_m": ((), 1.0 + i, {"units": "m"})},
+        coords={"estimator": ["EKF", "FLL", "HHT"], "controller": ["passive", "reactive"],
+                "constraint": ["unconstrained", "500kN"],
+                "fmax_N": ("constraint", [np.nan, 5e5], {"units": "N"}),
+                "omega": ("omega", np.linspace(0.1, 0.5, 5), {"units": "rad/s"})},
+        attrs={"label": f"r{i}"})
+    info = {"source": f"rec{i}.raw", "fs_hz": 1.28, "n_samples": 2304, "duration_s": 1800.0,
+            "quality": [{"kind": "gap", "n": i}], "label": f"r{i}", "start_time": None}
+    return RecordOutcome.from_dataset(f"key{i:04d}", ds, info)
+
+
+def _new_group(path) -> SweepGroup:
+    return SweepStore(path).group("ab" * 32, {"config": "{}"})
+
+
+def _reopen(path) -> SweepGroup:
+    return SweepStore(path, create=False).find(None)
+
+
+def _assert_records(path, indices):
+    """The store holds exactly the outcomes ``indices`` once each, with their values."""
+    grp = _reopen(path)
+    ds = grp.to_dataset(path)
+    keys = list(ds["record_key"].values)
+    assert sorted(keys) == sorted(f"key{i:04d}" for i in indices)
+    assert len(set(keys)) == len(keys)
+    for i in indices:
+        expected = _outcome(i)
+        got = ds.sel(record=f"key{i:04d}")
+        for name, (_, values, _) in expected.variables.items():
+            if values.dtype.kind == "f":
+                np.testing.assert_array_equal(got[name].values, values)  # bit-identical
+            else:
+                assert got[name].values.tolist() == values.tolist()
+        assert got["record_source"].item() == f"rec{i}.raw"
+        assert got["record_status"].item() == "ok"
+
+
+def test_round_trip_keeps_values_coordinates_and_provenance(tmp_path):
+    path = tmp_path / "s.zarr"
+    grp = _new_group(path)
+    assert grp.append([_outcome(i) for i in range(5)]) == 5
+    _assert_records(path, range(5))
+    ds = _reopen(path).to_dataset(path)
+    assert ds["fmax_N"].attrs["units"] == "N"
+    np.testing.assert_array_equal(ds["fmax_N"].values, [np.nan, 5e5])
+    assert ds["cwr"].dims == ("record",) + DIMS
+    assert ds["wave_spectrum"].dims == ("record", "omega")
+    assert '"kind": "gap"' in ds["record_quality"].values[3]
+
+
+def test_failed_record_is_stored_with_reason_and_no_numbers(tmp_path):
+    path = tmp_path / "s.zarr"
+    grp = _new_group(path)
+    bad = RecordOutcome.failure("badkey", DataError("x.raw: 40 % of samples flagged"),
+                                {"source": "x.raw"})
+    grp.append([bad, _outcome(1)])
+    ds = _reopen(path).to_dataset(path)
+    row = ds.sel(record="badkey")
+    assert row["record_status"].item() == "failed"
+    assert row["record_reason"].item() == "DataError: x.raw: 40 % of samples flagged"
+    assert np.all(np.isnan(row["cwr"].values))
+    assert np.all(row["n_clamped_estimate"].values == -1)  # -1: no value, not a count
+    assert ds.sel(record="key0001")["record_status"].item() == "ok"
+
+
+def test_duplicate_keys_are_committed_once(tmp_path):
+    path = tmp_path / "s.zarr"
+    grp = _new_group(path)
+    grp.append([_outcome(0), _outcome(1), _outcome(0)])
+    assert _reopen(path).append([_outcome(1), _outcome(2)]) == 1
+    _assert_records(path, range(3))
+
+
+def test_kill_before_commit_leaves_no_record_and_resume_is_exact(tmp_path, monkeypatch):
+    """Data written, count not updated (a kill between the two): invisible, then redone."""
+    path = tmp_path / "s.zarr"
+    _new_group(path).append([_outcome(i) for i in range(3)])
+
+    def killed(self, n):
+        raise KeyboardInterrupt
+
+    grp = _reopen(path)
+    with monkeypatch.context() as m:
+        m.setattr(SweepGroup, "_commit", killed)
+        with pytest.raises(KeyboardInterrupt):
+            grp.append([_outcome(i) for i in range(3, 7)])
+    _assert_records(path, range(3))           # scratch slots 3..6 are not visible
+    assert _reopen(path).append([_outcome(i) for i in range(3, 9)]) == 6
+    _assert_records(path, range(9))
+
+
+@pytest.mark.parametrize("fail_after", [0, 1, 5, 12])
+def test_kill_during_data_write_is_harmless(tmp_path, monkeypatch, fail_after):
+    """A kill after ``fail_after`` array writes of a flush: committed data intact."""
+    path = tmp_path / "s.zarr"
+    _new_group(path).append([_outcome(i) for i in range(2)])
+    calls = {"n": 0}
+    original = zarr.Array.__setitem__
+
+    def flaky(self, key, value):
+        if calls["n"] >= fail_after:
+            raise KeyboardInterrupt
+        calls["n"] += 1
+        return original(self, key, value)
+
+    grp = _reopen(path)
+    with monkeypatch.context() as m:
+        m.setattr(zarr.Array, "__setitem__", flaky)
+        with pytest.raises(KeyboardInterrupt):
+            grp.append([_outcome(i) for i in range(2, 5)])
+    _assert_records(path, range(2))
+    _reopen(path).append([_outcome(i) for i in range(2, 5)])
+    _assert_records(path, range(5))
+
+
+def test_grows_past_one_chunk(tmp_path, monkeypatch):
+    import wectune.study.sweep_store as store_mod
+
+    monkeypatch.setattr(store_mod, "RECORD_CHUNK", 4)
+    path = tmp_path / "s.zarr"
+    grp = _new_group(path)
+    for start in range(0, 11, 3):             # flushes that straddle chunk boundaries
+        grp.append([_outcome(i) for i in range(start, min(start + 3, 11))])
+    _assert_records(path, range(11))
+
+
+def test_changed_coordinates_are_refused(tmp_path):
+    path = tmp_path / "s.zarr"
+    grp = _new_group(path)
+    grp.append([_outcome(0)])
+    other = _outcome(1)
+    dims, values, attrs = other.static["fmax_N"]
+    other.static["fmax_N"] = (dims, np.array([np.nan, 4e5]), attrs)
+    with pytest.raises(DataError, match="fmax_N"):
+        grp.append([other])
+
+
+def test_same_hash_other_configuration_is_refused(tmp_path):
+    path = tmp_path / "s.zarr"
+    SweepStore(path).group("cd" * 32, {"config": '{"dt_s": 0.1}'})
+    with pytest.raises(ConfigError, match="refusing to mix"):
+        SweepStore(path).group("cd" * 32, {"config": '{"dt_s": 0.2}'})
+
+
+def test_several_groups_need_a_choice(tmp_path):
+    path = tmp_path / "s.zarr"
+    store = SweepStore(path)
+    store.group("11" * 32, {"config": "a"})
+    store.group("22" * 32, {"config": "b"})
+    with pytest.raises(ConfigError, match="several configurations"):
+        SweepStore(path, create=False).find(None)
+    assert SweepStore(path, create=False).find("2222").config_hash == "22" * 32
+
+
+def test_not_a_store(tmp_path):
+    (tmp_path / "plain").mkdir()
+    (tmp_path / "plain" / "x.txt").write_text("hello")
+    with pytest.raises(DataError, match="not"):
+        SweepStore(tmp_path / "plain", create=False)
+    with pytest.raises(DataError, match="no such sweep store"):
+        SweepStore(tmp_path / "missing.zarr", create=False)
