@@ -6,7 +6,7 @@ exact first-order-hold discretisation of the linear part and an implicit, exact 
 :mod:`wectune.sim.discretise`. :mod:`wectune.sim.reference` holds an independent
 direct-convolution integrator (scipy ``solve_ivp``) used for validation and benchmarks.
 """
-from wectune.sim.simulate import (
+from wectune.sim.simulator import (
     DEFAULT_DT_S,
     DEFAULT_FMAX_N,
     SimulationResult,

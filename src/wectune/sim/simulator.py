@@ -212,7 +212,7 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
     values, dt_in, t0 = _force_series(fe, dt_s)
     dt, factor = simulation_step(dt_in, dt_s)
     t_in = t0 + dt_in * np.arange(values.size)
-    fe_sim = upsample_band_limited(values, factor)
+    fe_sim = np.ascontiguousarray(upsample_band_limited(values, factor))
     t_sim = t0 + dt * np.arange(fe_sim.size)
 
     idx_in = _hold_map(t_in, t_in, factor, fe_sim.size, t_sim)
