@@ -80,7 +80,6 @@ def _simulate(
     from wectune.hydro import load_database
     from wectune.io import write_netcdf_atomic
     from wectune.sim import simulate
-    from wectune.waves import excitation_force, load_record, sea_state_statistics
 
     if controller not in CONTROLLERS:
         fail(f"--controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
@@ -88,6 +87,7 @@ def _simulate(
         fail(f"--dt must be positive, got {dt!r}")
     fmax_N = parse_fmax(fmax)
     kind, const = parse_estimator(estimator)
+    from wectune.waves import excitation_force, load_record, sea_state_statistics
 
     db = load_database(hydro)
     rec = load_record(record)
