@@ -16,12 +16,13 @@ from matplotlib.figure import Figure
 
 from wectune.io import atomic_path
 
+LAYOUT = "tight"
 _STYLES = {"ekf": dict(color="tab:blue", ls="--"), "fll": dict(color="tab:red", ls="-"),
            "hht": dict(color="black", ls="-."), "constant": dict(color="tab:green", ls=":")}
 
 
 def _figure(nrows=1, ncols=1, size=(8.0, 4.5), **kw):
-    fig = Figure(figsize=size, layout="constrained")
+    fig = Figure(figsize=size, layout=LAYOUT)
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
     return fig, axes

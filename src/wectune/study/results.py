@@ -89,6 +89,10 @@ def combine_records(datasets: list[xr.Dataset], labels: list[str],
     return out
 
 
+#: Variables that are NaN by definition in a run that went well.
+NAN_WHEN_OK = {"diverged_at_s"}
+
+
 def check_results(ds: xr.Dataset) -> list[str]:
     """Problems with a study dataset: metrics that are not finite although status is "ok".
 
@@ -100,7 +104,8 @@ def check_results(ds: xr.Dataset) -> list[str]:
     problems = []
     ok = ds["status"] == "ok"
     for name, var in ds.data_vars.items():
-        if set(var.dims) != set(ds["status"].dims) or var.dtype.kind not in "fi":
+        if (set(var.dims) != set(ds["status"].dims) or var.dtype.kind not in "fi"
+                or name in NAN_WHEN_OK):
             continue
         bad = ok & ~np.isfinite(var)
         if bool(bad.any()):

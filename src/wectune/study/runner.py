@@ -12,6 +12,7 @@ code), so a re-run computes only what changed.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 import os
@@ -19,6 +20,7 @@ import pickle
 import signal
 import sys
 import time
+import warnings
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from multiprocessing import get_context
@@ -129,6 +131,22 @@ def _detail_combination(cfg: StudyConfig) -> tuple[str, str]:
     return controller, constraint
 
 
+@contextlib.contextmanager
+def _fft_grid_is_meant_to_leave_the_database():
+    """Silence only the database's out-of-grid warning for the spectra and the force.
+
+    A record's FFT/Welch grid runs from ω = 0 to its Nyquist frequency (4.02 rad/s at
+    1.28 Hz), beyond any database grid by construction; the database's documented rule
+    (He clamped below the grid, 0 above) is the intended behaviour there, so the warning
+    carries no information for a study. Every other warning still shows.
+    """
+    from wectune.hydro.database import OutOfGridWarning
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=OutOfGridWarning)
+        yield
+
+
 def _spectra(record, db) -> dict[str, tuple]:
     from wectune.waves.spectra import spectrum
 
@@ -180,8 +198,10 @@ def run_record(record, cfg: StudyConfig, db, rss, *, label: str | None = None,
     from wectune.waves.spectra import sea_state_statistics
 
     label = label or default_label(record.source)
-    stats = sea_state_statistics(record, db)
-    fe = excitation_force(record, db)
+    with _fft_grid_is_meant_to_leave_the_database():
+        stats = sea_state_statistics(record, db)
+        fe = excitation_force(record, db)
+        spectra = _spectra(record, db)
     duration = float(record.duration_s)
     mean_after = min(cfg.mean_after_s, 0.5 * duration)
     estimates = {e.name: _estimate(e, fe, record.dt_s, stats, mean_after)
@@ -207,7 +227,7 @@ def run_record(record, cfg: StudyConfig, db, rss, *, label: str | None = None,
                     series[e.name] = res.timeseries
 
     ds = _record_dataset(cfg, metrics, estimates, stats)
-    for name, var in _spectra(record, db).items():
+    for name, var in spectra.items():
         ds[name] = var
     ds = ds.assign_coords(omega=("omega", SPECTRUM_OMEGA_RAD_S, {"units": "rad/s"}))
     ds.attrs.update({"record_hash": record.content_hash(), "source": record.source,

@@ -1,0 +1,115 @@
+"""Figures, the self-contained report, and the run-folder policy."""
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from wectune.errors import ConfigError
+from wectune.study import outputs
+from wectune.study.claims import evaluate_claims
+from wectune.study.figures import FIGURE_FILES, make_figures
+from wectune.study.report import render_report
+
+
+def _detail(ds):
+    t = np.arange(0, 300, 0.78125)
+    ts = np.arange(0, 300, 0.1)
+    est = [str(e) for e in ds["estimator"].values]
+    d = xr.Dataset(
+        {"omega_hat": (("estimator", "time"), 0.6 + 0.05 * np.sin(t)[None, :].repeat(4, 0)),
+         "hht_omega": ("time", 0.6 + 0.2 * np.sin(0.3 * t)),
+         "hht_amplitude": ("time", 1e5 * (1.5 + np.cos(0.1 * t)), {"units": "N"})},
+        coords={"estimator": est, "time": t})
+    for name in ("excitation_force_N", "position_m", "pto_force_N", "energy_absorbed_cum_J",
+                 "energy_reactive_cum_J"):
+        d[name] = (("estimator", "time_sim"), np.cumsum(np.ones((4, ts.size)), axis=1))
+    return d.assign_coords(time_sim=ts).assign_attrs(combination="reactive control, 500kN")
+
+
+def test_every_figure_is_drawn_and_the_report_embeds_them(synth_study, tmp_path):
+    ds = synth_study
+    details = {"two-wave": _detail(ds), "S1": _detail(ds), "S2": _detail(ds)}
+    figs = make_figures(ds, {}, details, tmp_path / "figures", two_wave="two-wave",
+                        window_s=(100.0, 60.0))
+    assert set(figs) == set(FIGURE_FILES)
+    for path in figs.values():
+        with open(path, "rb") as fh:
+            assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+        assert os.path.getsize(path) > 5000
+    claims = evaluate_claims(ds)
+    html = render_report(ds, claims, figs, {"study_name": "synthetic", "elapsed_s": 12.34,
+                                            "wectune_version": "x", "jobs": 2})
+    # self-contained: every image is inline, nothing is fetched
+    srcs = re.findall(r"src='([^']*)'", html)
+    assert len(srcs) == len(FIGURE_FILES) and all(s.startswith("data:image/png;base64,")
+                                                  for s in srcs)
+    assert "href=" not in html and "http" not in html
+    assert "id='claims'" in html and "12.3 s" in html
+    for c in claims:
+        assert f"id='claim-{c.key}'" in html
+    assert "Table I" in html and "Beside the paper" in html
+
+
+def test_report_names_failed_runs(synth_cfg, tmp_path):
+    from tests.study.synthetic import FORCE_FREQS, synthetic_record
+    from wectune.study.results import combine_records
+
+    labels = list(FORCE_FREQS)
+    ds = combine_records([synthetic_record(synth_cfg, s, diverge=("HHT", "reactive",
+                                                                   "unconstrained"))
+                          for s in labels], labels)
+    html = render_report(ds, evaluate_claims(ds), {}, {})
+    assert "S2 × HHT × reactive × unconstrained: diverged" in html
+
+
+def test_fresh_folder_is_used_directly(tmp_path):
+    run = outputs.plan_run_folder(tmp_path / "out")
+    assert run.final == tmp_path / "out" and run.staging.name.startswith(".out.partial-")
+    (run.staging / "results.nc").write_text("x")
+    assert outputs.commit_run_folder(run) == tmp_path / "out"
+    assert (tmp_path / "out" / "results.nc").read_text() == "x"
+    assert not run.staging.exists()
+
+
+def test_rerun_never_mixes_results(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / outputs.MARKER).write_text("{}")
+    (out / "results.nc").write_text("old")
+    run = outputs.plan_run_folder(out)
+    assert run.final != out and run.final.name.startswith("out-")
+    assert "already holds results" in run.note
+    (run.staging / "results.nc").write_text("new")
+    outputs.commit_run_folder(run)
+    assert (out / "results.nc").read_text() == "old"
+    assert (run.final / "results.nc").read_text() == "new"
+
+
+def test_overwrite_replaces_only_a_wectune_run(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    with pytest.raises(ConfigError, match="not a wectune study run"):
+        outputs.plan_run_folder(out, overwrite=True)
+    (out / "thesis.tex").unlink()
+    (out / outputs.MARKER).write_text("{}")
+    (out / "stale.csv").write_text("old")
+    run = outputs.plan_run_folder(out, overwrite=True)
+    (run.staging / outputs.MARKER).write_text("{}")
+    outputs.commit_run_folder(run)
+    assert not (out / "stale.csv").exists() and (out / outputs.MARKER).exists()
+
+
+def test_abandoned_and_stale_staging_folders_are_removed(tmp_path):
+    run = outputs.plan_run_folder(tmp_path / "out")
+    (run.staging / "half.nc").write_text("x")
+    outputs.abandon_run_folder(run)
+    assert not run.staging.exists() and not (tmp_path / "out").exists()
+    stale = tmp_path / ".out.partial-999999999"
+    stale.mkdir()
+    outputs.plan_run_folder(tmp_path / "other")
+    assert not stale.exists()
