@@ -69,7 +69,7 @@ def test_coarse_regeneration_matches_shipped_database(tmp_path, shipped_db, caps
     """
     out = tmp_path / "coarse.nc"
     code = main(["hydro", "-o", str(out), "--panel-size", "0.5", "--omega-min", "0.2",
-                 "--omega-max", "3.0", "--n-omega", "15", "--no-progress", "--json"])
+                 "--omega-max", "3.0", "--n-omega", "29", "--no-progress", "--json"])
     assert code == 0
     assert json.loads(capsys.readouterr().out)["omega_max"] == pytest.approx(3.0)
     coarse = load_database(out)

@@ -12,6 +12,24 @@ import typer
 from wectune.cli._common import fail, print_json
 
 
+def _logs_to_stderr() -> None:
+    """Send log records (Capytaine's included) to stderr, keeping stdout for --json."""
+    import logging
+
+    from rich.console import Console
+    from rich.logging import RichHandler
+
+    stderr = Console(stderr=True)
+    root = logging.getLogger()
+    if not root.handlers:
+        # Capytaine installs a stdout Rich handler on import unless one exists already.
+        logging.basicConfig(level=logging.WARNING, format="%(message)s",
+                            handlers=[RichHandler(console=stderr, show_path=False)])
+    for handler in root.handlers:
+        if isinstance(handler, RichHandler):
+            handler.console = stderr
+
+
 def _hydro(
     output: Path = typer.Option(..., "-o", "--output", help="netCDF file to write."),
     radius: float = typer.Option(5.0, "--radius", help="Cylinder radius, m."),
@@ -32,6 +50,8 @@ def _hydro(
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar."),
 ) -> None:
     """Compute the heave database of a truncated vertical cylinder with Capytaine."""
+    _logs_to_stderr()
+    from rich.console import Console
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                TimeElapsedColumn, TimeRemainingColumn)
 
@@ -50,7 +70,7 @@ def _hydro(
     with Progress(TextColumn("BEM solves"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(),
                   disable=not progress, transient=False,
-                  console=None) as bar:
+                  console=Console(stderr=True)) as bar:
         task = bar.add_task("bem", total=2 * n_omega + 1)
         db = compute_database(spec, grid,
                               progress=lambda done, total: bar.update(task, completed=done))
