@@ -1,0 +1,289 @@
+"""Sweeps on real dask processes with the real per-record pipeline.
+
+- the 48 Hebrides records on a LocalCluster of 2 workers give the serial study runner's
+  numbers, bit for bit;
+- a real ``dask scheduler`` with two ``dask worker`` processes, one killed mid-sweep: every
+  record still ends in the store exactly once;
+- a client interrupted (SIGINT, and SIGKILL of its whole process group) and re-run: every
+  record exactly once, values identical to the uninterrupted run;
+- an unreadable record is stored with its reason and the others complete.
+
+Every process a test starts is killed at its end; ports are free ones picked at run time.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import zarr
+
+from wectune.study.config import default_config
+from wectune.study.runner import RecordTask, run_records
+from wectune.study.study import resolve_records, unique_labels
+from wectune.study.sweep import open_sweep, run_sweep, summarize_store
+
+PYTHON = sys.executable
+DASK = str(Path(sys.executable).with_name("dask"))
+#: Metrics that measure the machine, not the physics (excluded from equality checks).
+TIMING_VARS = {"elapsed_s"}
+#: Records of the interruption and worker-loss tests (the sweep must outlast a kill).
+N_SUBSET = 24
+
+pytestmark = pytest.mark.slow
+
+
+# ---------------------------------------------------------------------------------------------
+# helpers
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def _start(args: list[str], log: Path) -> subprocess.Popen:
+    """A process in its own session (so it and its children can be killed together)."""
+    fh = open(log, "wb")
+    return subprocess.Popen(args, stdout=fh, stderr=subprocess.STDOUT, env=_env(),
+                            start_new_session=True)
+
+
+def _kill_group(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    proc.wait(timeout=30)
+
+
+def _committed(store: Path) -> int:
+    """Records committed so far (read as another process would: zarr.json is replaced
+    atomically, so a read sees the old or the new count)."""
+    try:
+        root = zarr.open_group(str(store), mode="r")
+        return sum(int(g.attrs["wectune_sweep"]["n_committed"]) for _, g in root.groups())
+    except Exception:  # noqa: BLE001 - store not created yet
+        return 0
+
+
+def _wait_committed(store: Path, at_least: int, proc: subprocess.Popen, timeout: float) -> int:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        n = _committed(store)
+        if n >= at_least:
+            return n
+        if proc.poll() is not None:
+            pytest.fail(f"sweep exited early with code {proc.returncode}")
+        time.sleep(0.05)
+    pytest.fail(f"no {at_least} committed records within {timeout} s")
+
+
+def _sweep_cli(specs: list[str], store: Path, *extra: str) -> list[str]:
+    return [PYTHON, "-m", "wectune", "sweep", *specs, "--store", str(store), "--no-progress",
+            "--json", *extra]
+
+
+def _assert_same_records(ds, ref):
+    """Every record of ``ds`` once; identical values to ``ref`` for each (timing excluded)."""
+    got_keys = list(ds["record_key"].values)
+    assert len(got_keys) == len(set(got_keys)), "a record is stored twice"
+    for name in ref.data_vars:
+        if name in TIMING_VARS or name == "record_quality":
+            continue
+        a = ds[name].sel(record=got_keys).values
+        b = ref[name].sel(record=got_keys).values
+        if a.dtype.kind == "f":
+            np.testing.assert_array_equal(a, b, err_msg=name)  # bit-identical
+        else:
+            assert a.tolist() == b.tolist(), name
+
+
+# ---------------------------------------------------------------------------------------------
+# fixtures
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return default_config()
+
+
+@pytest.fixture(scope="module")
+def hebrides_specs(hebrides_dir, cfg):
+    specs = resolve_records(cfg.with_records([str(hebrides_dir)]))
+    assert len(specs) == 48
+    return specs
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory, cfg, hebrides_specs):
+    """The uninterrupted sweep of the 48 records on a LocalCluster with 2 workers."""
+    store = tmp_path_factory.mktemp("ref") / "ref.zarr"
+    report = run_sweep(cfg, store, hebrides_specs, n_workers=2)
+    assert report.n_lost == 0
+    return store, report
+
+
+# ---------------------------------------------------------------------------------------------
+# tests
+
+
+def test_hebrides_sweep_equals_serial_study_runner(reference, cfg, hebrides_specs):
+    from wectune.hydro import load_database, radiation_state_space
+
+    store, report = reference
+    assert (report.n_done, report.n_failed, report.n_skipped) == (48, 0, 0)
+    ds = open_sweep(store)
+    assert ds.sizes["record"] == 48
+
+    db = load_database(None)
+    rss = radiation_state_space(db, rel_tol=cfg.radiation_rel_tol)
+    tasks = [RecordTask(spec=s, label=l, detail=False)
+             for s, l in zip(hebrides_specs, unique_labels(hebrides_specs))]
+    serial = run_records(tasks, cfg, db, rss, jobs=1, use_cache=False)
+    assert all(o.result is not None for o in serial), [o.error for o in serial if o.error]
+    compared = 0
+    for o in serial:
+        sds = o.result.dataset
+        row = ds.sel(record=sds.attrs["record_hash"])
+        assert row["record_source"].item() == sds.attrs["source"]
+        for name, var in sds.data_vars.items():
+            if name in TIMING_VARS:
+                continue
+            if var.dtype.kind == "f":
+                # same code, same inputs: bit-identical, not merely close
+                np.testing.assert_array_equal(row[name].values, var.values, err_msg=name)
+            else:
+                assert row[name].values.tolist() == var.values.tolist(), name
+            compared += 1
+        for name in sds.coords:
+            np.testing.assert_array_equal(ds[name].values, sds[name].values)
+    assert compared >= 48 * 10
+
+    # a re-run of the same sweep does nothing and changes nothing
+    again = run_sweep(cfg, store, hebrides_specs, n_workers=2)
+    assert (again.n_skipped, again.n_done, again.n_failed) == (48, 0, 0)
+    assert open_sweep(store).sizes["record"] == 48
+
+    summary = summarize_store(store)
+    assert (summary["records_done"], summary["records_failed"]) == (48, 0)
+    combos = summary["groups"][0]["combinations"]
+    assert len(combos) == 16
+    pc = [c for c in combos if c["controller"] == "passive"]
+    ok = ds["status"] == "ok"
+    expect = float(ds["cwr"].sel(estimator="EKF", controller="passive",
+                                 constraint="unconstrained")
+                   .where(ok.sel(estimator="EKF", controller="passive",
+                                 constraint="unconstrained")).mean())
+    got = next(c for c in pc if c["estimator"] == "EKF" and c["constraint"] == "unconstrained")
+    assert got["cwr_mean"] == pytest.approx(expect, rel=1e-12)
+
+
+@pytest.mark.parametrize("how", ["sigint", "sigkill"])
+def test_interrupted_client_rerun_gives_every_record_once(tmp_path, reference, hebrides_specs,
+                                                          how):
+    ref_store, _ = reference
+    specs = hebrides_specs[:N_SUBSET]
+    store = tmp_path / "s.zarr"
+    proc = _start(_sweep_cli(specs, store, "--workers", "2"), tmp_path / "client.log")
+    try:
+        n_at_kill = _wait_committed(store, 1, proc, timeout=240)
+        if how == "sigint":
+            proc.send_signal(signal.SIGINT)    # Ctrl-C: commits what arrived, then exits
+            proc.wait(timeout=60)
+            assert proc.returncode == 130, (tmp_path / "client.log").read_text()
+        else:
+            os.killpg(proc.pid, signal.SIGKILL)  # client and its workers die at once
+            proc.wait(timeout=30)
+    finally:
+        _kill_group(proc)
+    n_after = _committed(store)
+    assert n_at_kill <= n_after < N_SUBSET, "the sweep was not interrupted mid-way"
+
+    rerun = subprocess.run(_sweep_cli(specs, store, "--workers", "2"), capture_output=True,
+                           text=True, env=_env(), timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    run = json.loads(rerun.stdout)["run"]
+    assert run["n_skipped"] == n_after
+    assert run["n_done"] == N_SUBSET - n_after
+
+    ds = open_sweep(store)
+    assert ds.sizes["record"] == N_SUBSET
+    _assert_same_records(ds, open_sweep(ref_store))
+
+
+def test_worker_killed_mid_sweep_every_record_once(tmp_path, reference, hebrides_specs):
+    ref_store, _ = reference
+    specs = hebrides_specs[:N_SUBSET]
+    store = tmp_path / "s.zarr"
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = []
+    try:
+        sched = _start([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                        "--no-dashboard"], tmp_path / "scheduler.log")
+        procs.append(sched)
+        workers = [_start([DASK, "worker", address, "--nthreads", "1", "--nworkers", "1",
+                           "--no-dashboard", "--death-timeout", "60",
+                           "--name", f"w{i}"], tmp_path / f"worker{i}.log") for i in range(2)]
+        procs.extend(workers)
+        client = _start(_sweep_cli(specs, store, "--scheduler", address),
+                        tmp_path / "client.log")
+        procs.append(client)
+        n_at_kill = _wait_committed(store, 1, client, timeout=240)
+        _kill_group(workers[0])                   # SIGKILL: no goodbye to the scheduler
+        assert n_at_kill < N_SUBSET, "the sweep ended before the worker was killed"
+        client.wait(timeout=300)
+        log = (tmp_path / "client.log").read_text()
+        assert client.returncode == 0, log
+        run = json.loads(log[log.index("{"):])["run"]
+        assert run["n_lost"] == 0
+        assert run["n_done"] + run["n_failed"] == N_SUBSET
+    finally:
+        for p in reversed(procs):
+            _kill_group(p)
+    ds = open_sweep(store)
+    assert ds.sizes["record"] == N_SUBSET
+    ref = open_sweep(ref_store)
+    _assert_same_records(ds, ref)
+
+
+def test_bad_record_is_stored_with_reason(tmp_path, hebrides_specs):
+    folder = tmp_path / "records"
+    folder.mkdir()
+    for spec in hebrides_specs[:3]:
+        shutil.copy(spec.partition("#")[0], folder)
+    bad = folder / "buoy}2005-07-01T99h99Z.raw"
+    bad.write_text("this is not,a Datawell\nraw file at all\n")
+    store = tmp_path / "s.zarr"
+    out = subprocess.run(_sweep_cli([str(folder)], store, "--workers", "2"),
+                         capture_output=True, text=True, env=_env(), timeout=300)
+    assert out.returncode == 0, out.stderr
+    summary = subprocess.run([PYTHON, "-m", "wectune", "sweep", "--summary", str(store),
+                              "--json"], capture_output=True, text=True, env=_env(), timeout=60)
+    assert summary.returncode == 0, summary.stderr
+    data = json.loads(summary.stdout)
+    assert (data["records_done"], data["records_failed"]) == (3, 1)
+    failure = data["groups"][0]["failures"][0]
+    assert failure["source"].endswith("99h99Z.raw")
+    assert failure["reason"].startswith("DataError: ")
+    assert "99h99Z.raw" in failure["reason"]            # the message names the file
+    ds = open_sweep(store)
+    row = ds.isel(record=int(np.flatnonzero(ds["record_status"].values == "failed")[0]))
+    assert np.all(np.isnan(row["cwr"].values))

@@ -1,0 +1,206 @@
+"""Sweep machinery that needs no real pipeline: parameter grids, configuration groups, the
+bounded window, lost tasks, CLI errors.
+
+The unit of work here is a small deterministic function defined in this file, run on an
+in-process dask cluster (quick); the real pipeline on real processes is in test_sweep.py.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+from distributed import Client, LocalCluster
+
+from wectune.cli import main
+from wectune.errors import ConfigError, DataError
+from wectune.study.config import default_config
+from wectune.study.sweep import (apply_grid_point, load_param_grid, open_sweep, run_sweep,
+                                 summarize_store)
+from wectune.waves.record import SeaRecord
+
+DIMS = ("estimator", "controller", "constraint")
+
+
+class _Result:
+    def __init__(self, dataset):
+        self.dataset = dataset
+
+
+def fake_load(spec: str) -> SeaRecord:
+    """``fake:N`` -> a deterministic record; ``fake:unreadable`` -> DataError."""
+    if spec == "fake:unreadable":
+        raise DataError(f"{spec}: not a record file")
+    seed = int(spec.split(":")[1])
+    z = np.random.default_rng(seed).standard_normal(256)
+    return SeaRecord(z, 1.28, source=spec)
+
+
+def fake_run(record, cfg, db, rss):
+    """Energy of the record × a factor per estimator parameter (so grid points differ)."""
+    if record.source == "fake:13":
+        raise DataError("fake:13: 60 % of the samples are flagged")
+    energy = float(np.sum(record.elevation_m ** 2))
+    names = [e.name for e in cfg.estimators]
+    factor = np.array([1.0 + sum(v for v in e.params.values() if isinstance(v, float))
+                       for e in cfg.estimators])
+    base = energy * factor[:, None, None] * np.ones((1, len(cfg.controllers),
+                                                     len(cfg.constraints)))
+    ds = xr.Dataset(
+        {"cwr": (DIMS, base / 1e3), "energy_absorbed_J": (DIMS, base), "p2a": (DIMS, base / 10),
+         "status": (DIMS, np.full(base.shape, "ok")), "Hs_m": ((), 4 * record.elevation_m.std())},
+        coords={"estimator": names, "controller": list(cfg.controllers),
+                "constraint": [k.name for k in cfg.constraints]},
+        attrs={"label": record.source, "mean_after_s": 60.0 + cfg.dt_s})
+    return _Result(ds)
+
+
+def fake_context(cfg):
+    return (None, None)
+
+
+@pytest.fixture(scope="module")
+def client():
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster, Client(cluster) as c:
+        yield c
+
+
+def _sweep(cfg, store, specs, client, **kw):
+    return run_sweep(cfg, store, specs, client=client, run_fn=fake_run,
+                     context_fn=fake_context, load_fn=fake_load, database_hash="test-db", **kw)
+
+
+def test_failures_are_stored_and_rerun_skips_everything(tmp_path, client):
+    cfg = default_config()
+    store = tmp_path / "s.zarr"
+    specs = [f"fake:{i}" for i in range(20)] + ["fake:unreadable", "fake:3"]  # 3 twice
+    rep = _sweep(cfg, store, specs, client, window=3, flush_records=4)
+    assert (rep.n_done, rep.n_failed, rep.n_skipped, rep.n_lost) == (19, 2, 1, 0)
+    ds = open_sweep(store)
+    assert ds.sizes["record"] == 21
+    reasons = dict(zip(ds["record_source"].values, ds["record_reason"].values))
+    assert reasons["fake:13"] == "DataError: fake:13: 60 % of the samples are flagged"
+    assert reasons["fake:unreadable"] == "DataError: fake:unreadable: not a record file"
+    expected = float(np.sum(fake_load("fake:7").elevation_m ** 2))
+    got = ds.isel(record=list(ds["record_source"].values).index("fake:7"))
+    np.testing.assert_array_equal(got["energy_absorbed_J"].values, expected)
+    again = _sweep(cfg, store, specs, client)
+    assert (again.n_skipped, again.n_done, again.n_failed) == (22, 0, 0)
+    assert open_sweep(store).sizes["record"] == 21
+
+
+def test_changed_configuration_goes_to_its_own_group(tmp_path, client):
+    import dataclasses
+
+    cfg = default_config()
+    store = tmp_path / "s.zarr"
+    specs = [f"fake:{i}" for i in range(6)]
+    _sweep(cfg, store, specs[:4], client)
+    other = dataclasses.replace(cfg, dt_s=0.05)
+    rep = _sweep(other, store, specs, client)
+    assert len(rep.new_groups) == 1 and rep.groups_before != rep.groups
+    summary = summarize_store(store)
+    counts = sorted(g["records_done"] for g in summary["groups"])
+    assert counts == [4, 6]                        # never mixed into one group
+    # the first configuration again: only its two missing records are run
+    rep = _sweep(cfg, store, specs, client)
+    assert (rep.n_skipped, rep.n_done, rep.new_groups) == (4, 2, [])
+
+
+def test_param_grid_crosses_parameters_with_records(tmp_path, client):
+    cfg = default_config()
+    grid_file = tmp_path / "grid.toml"
+    grid_file.write_text("[FLL]\ngamma = [0.08, 0.32]\n[EKF]\nq_omega = [1e-5, 1e-4]\n")
+    grid = load_param_grid(grid_file, cfg)
+    assert len(grid) == 4
+    assert {"FLL": {"gamma": 0.08}, "EKF": {"q_omega": 1e-4}} in grid
+    store = tmp_path / "s.zarr"
+    rep = _sweep(cfg, store, ["fake:1", "fake:2"], client, grid=grid)
+    assert rep.n_done == 8 and len(rep.groups) == 4
+    summary = summarize_store(store)
+    by_params = {json.dumps(g["parameters"], sort_keys=True): g for g in summary["groups"]}
+    g = by_params[json.dumps({"EKF": {"q_omega": 1e-4}, "FLL": {"gamma": 0.32}},
+                             sort_keys=True)]
+    fll = next(c for c in g["combinations"] if c["estimator"] == "FLL")
+    energy = np.mean([np.sum(fake_load(s).elevation_m ** 2) for s in ("fake:1", "fake:2")])
+    assert fll["energy_absorbed_J_mean"] == pytest.approx(energy * 1.32, rel=1e-12)
+
+
+def test_apply_grid_point_overrides_only_named_estimators():
+    cfg = default_config()
+    new = apply_grid_point(cfg, {"FLL": {"gamma": 0.5}})
+    fll = next(e for e in new.estimators if e.name == "FLL")
+    assert fll.params["gamma"] == 0.5
+    assert new.content_hash() != cfg.content_hash()
+    assert [e for e in new.estimators if e.name != "FLL"] == \
+        [e for e in cfg.estimators if e.name != "FLL"]
+
+
+@pytest.mark.parametrize("text, match", [
+    ("[NOPE]\ngamma = [1.0]\n", "'NOPE': no estimator"),
+    ("[FLL]\ngamma = 0.1\n", "'FLL.gamma': must be a non-empty array"),
+    ("[FLL]\ngamma = []\n", "'FLL.gamma': must be a non-empty array"),
+    ("[FLL]\ngamma = [0.1, 0.1]\n", "'FLL.gamma': values repeat"),
+    ("[const-we]\nat = ['omega_p']\n", "constant-tuned baseline"),
+    ("", "empty"),
+    ("[FLL\n", "not valid TOML"),
+])
+def test_param_grid_errors_name_the_key(tmp_path, text, match):
+    path = tmp_path / "grid.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=match) as info:
+        load_param_grid(path, default_config())
+    assert str(path) in str(info.value)
+
+
+def test_param_grid_value_refused_by_estimator(tmp_path):
+    path = tmp_path / "grid.toml"
+    path.write_text("[FLL]\nno_such_parameter = [1.0]\n")
+    with pytest.raises(ConfigError, match="FLL"):
+        load_param_grid(path, default_config())
+
+
+def test_cli_errors_are_one_line_exit_2(tmp_path, capsys):
+    assert main(["sweep", "builtin:S1"]) == 2
+    assert "--store" in capsys.readouterr().err
+    assert main(["sweep", "--summary", str(tmp_path / "missing.zarr")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no such sweep store" in err
+    grid = tmp_path / "g.toml"
+    grid.write_text("[NOPE]\nx = [1]\n")
+    assert main(["sweep", "builtin:S1", "--store", str(tmp_path / "s.zarr"),
+                 "--param-grid", str(grid)]) == 2
+    assert "NOPE" in capsys.readouterr().err
+    assert main(["sweep", "builtin:S1", "--store", str(tmp_path / "s.zarr"),
+                 "--window", "0"]) == 2
+
+
+def test_cli_summary_table_and_json(tmp_path, client, capsys):
+    store = tmp_path / "s.zarr"
+    _sweep(default_config(), store, ["fake:1", "fake:13"], client)
+    assert main(["sweep", "--summary", str(store), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (data["records_done"], data["records_failed"]) == (1, 1)
+    assert data["groups"][0]["failures"][0]["reason"].startswith("DataError: fake:13")
+    assert main(["sweep", "--summary", str(store)]) == 0
+    out = capsys.readouterr().out
+    assert "records_done 1" in out and "mean CWR" in out and "fake:13" in out
+
+
+def broken_context(cfg):
+    raise OSError("database volume not mounted on this worker")
+
+
+def test_task_lost_by_the_cluster_is_not_stored_and_rerun_does_it(tmp_path, client):
+    cfg = default_config()
+    store = tmp_path / "s.zarr"
+    rep = run_sweep(cfg, store, ["fake:1", "fake:2"], client=client, run_fn=fake_run,
+                    context_fn=broken_context, load_fn=fake_load, database_hash="test-db",
+                    retries=0)
+    assert (rep.n_lost, rep.n_done, rep.n_failed) == (2, 0, 0)
+    assert "database volume not mounted" in rep.lost[0]
+    assert open_sweep(store).sizes["record"] == 0
+    rep = _sweep(cfg, store, ["fake:1", "fake:2"], client)
+    assert (rep.n_done, rep.n_skipped) == (2, 0)
