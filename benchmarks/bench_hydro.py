@@ -2,8 +2,9 @@
 
 1. BEM solve time of wectune's rotation-symmetric cylinder mesh (hull + lid) against the same
    panels as a plain mesh, which is what a user meshing the cylinder by hand would solve.
-2. Radiation force over a 400 s history: the state-space recursion against the direct
-   convolution sum at every step (the baseline without a state-space model).
+2. Radiation force over a 400 s history at dt = 0.05 s: the state-space recursion against the
+   direct convolution sum over a 60 s kernel at every step (the baseline without a
+   state-space model), both compiled with numba.
 
 Medians of repeated runs, ratios measured in the same run.
 """
@@ -15,6 +16,7 @@ import time
 
 import numpy as np
 import scipy.linalg
+from numba import njit
 
 
 def _median_time(fn, repeat):
@@ -49,6 +51,38 @@ def bench_bem(panel_size_m=0.5, omegas=(0.5, 1.0, 1.5, 2.5), repeat=3):
             "symmetric_s": t_sym, "plain_s": t_plain, "speedup": t_plain / t_sym}
 
 
+@njit(cache=True)
+def _direct_nb(k, v, dt):
+    n, m = v.size, k.size
+    out = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for j in range(min(i + 1, m)):
+            acc += k[j] * v[i - j]
+        out[i] = dt * acc
+    return out
+
+
+@njit(cache=True)
+def _state_space_nb(phi, gam, c, v):
+    n, order = v.size, gam.size
+    z = np.zeros(order)
+    znew = np.zeros(order)
+    out = np.empty(n)
+    for i in range(n):
+        for r in range(order):
+            acc = gam[r] * v[i]
+            for q in range(order):
+                acc += phi[r, q] * z[q]
+            znew[r] = acc
+        z[:] = znew
+        acc = 0.0
+        for r in range(order):
+            acc += c[r] * z[r]
+        out[i] = acc
+    return out
+
+
 def bench_radiation_force(repeat=5):
     from wectune.hydro import load_database, radiation_kernel, radiation_state_space
 
@@ -60,24 +94,17 @@ def bench_radiation_force(repeat=5):
     k = radiation_kernel(db, np.arange(0.0, 60.0, dt))
     m = k.size
 
-    def direct():
-        out = np.empty(n)
-        for i in range(n):
-            j = min(i + 1, m)
-            out[i] = dt * np.dot(k[:j], v[i::-1][:j])
-        return out
-
     phi = scipy.linalg.expm(rss.A * dt)
     gam = np.linalg.solve(rss.A, (phi - np.eye(rss.order)) @ rss.B).ravel()
     c = rss.C.ravel()
+    _direct_nb(k, v, dt)          # compile outside the timing
+    _state_space_nb(phi, gam, c, v)
+
+    def direct():
+        return _direct_nb(k, v, dt)
 
     def state_space():
-        z = np.zeros(rss.order)
-        out = np.empty(n)
-        for i in range(n):
-            z = phi @ z + gam * v[i]
-            out[i] = c @ z
-        return out
+        return _state_space_nb(phi, gam, c, v)
 
     t_direct = _median_time(direct, repeat)
     t_ss = _median_time(state_space, repeat)
