@@ -287,3 +287,16 @@ def test_bad_record_is_stored_with_reason(tmp_path, hebrides_specs):
     ds = open_sweep(store)
     row = ds.isel(record=int(np.flatnonzero(ds["record_status"].values == "failed")[0]))
     assert np.all(np.isnan(row["cwr"].values))
+
+
+def test_study_report_from_sweep_store(tmp_path, reference):
+    ref_store, _ = reference
+    out = subprocess.run([PYTHON, "-m", "wectune", "sweep", "--store", str(ref_store),
+                          "--report", str(tmp_path / "rep"), "--json"],
+                         capture_output=True, text=True, env=_env(), timeout=300)
+    assert out.returncode == 0, out.stderr
+    paths = json.loads(out.stdout)
+    html = Path(paths["report"]).read_text()
+    assert "id='claims'" in html and "48 sea states" in html
+    assert Path(paths["tables"]["metrics.csv"]).read_text().count("\n") == 1 + 48 * 16
+    assert paths["figures"] and all(Path(p).is_file() for p in paths["figures"].values())
