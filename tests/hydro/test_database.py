@@ -125,3 +125,19 @@ def test_natural_frequency_solves_its_equation(small_db):
 def test_from_arrays_validates(small_db):
     with pytest.raises(DataError, match="not strictly increasing"):
         HydroDatabase.from_arrays([1.0, 0.5], [1, 1], [1, 1], [1j, 1j], 1.0, 1.0, 1.0, 1.0, 1.0)
+
+
+def test_plain_capytaine_run_with_omega_inf_on_its_grid(small_db, tmp_path):
+    # Capytaine users often solve omega = inf on the same grid: A_inf is taken from it.
+    ds = small_db.dataset
+    inf = ds.isel(omega=[-1]).assign_coords(omega=[np.inf], period=("omega", [0.0]))
+    inf["added_mass"] = inf["added_mass"] * 0 + 1.234e5
+    inf["radiation_damping"] = inf["radiation_damping"] * 0
+    inf["excitation_force"] = inf["excitation_force"] * 0
+    full = xr.concat([ds.drop_vars("added_mass_inf"), inf.drop_vars("added_mass_inf")],
+                     dim="omega", data_vars="minimal", coords="minimal", compat="override")
+    path = tmp_path / "plain.nc"
+    _separate_complex(full).to_netcdf(path)
+    db = load_database(path)
+    assert db.added_mass_inf_kg == pytest.approx(1.234e5)
+    assert np.isfinite(db.omega_max) and db.omega_rad_s.size == small_db.omega_rad_s.size

@@ -185,4 +185,6 @@ def compute_database(spec: CylinderSpec | None = None, omega_rad_s: Sequence[flo
         "generator": "wectune hydro",
     })
     ds.attrs = {k: (str(v) if isinstance(v, bool) else v) for k, v in ds.attrs.items()}
-    return HydroDatabase.from_dataset(ds, "<Capytaine run>")
+    label = (f"Capytaine run (r = {spec.radius_m:g} m, d = {spec.draught_m:g} m, "
+             f"panel {spec.panel_size_m:g} m, lid {'on' if spec.lid else 'off'})")
+    return HydroDatabase.from_dataset(ds, label)

@@ -156,6 +156,24 @@ def _scalar(ds: xr.Dataset, name: str, default: float, source: str) -> float:
     return float(arr.ravel()[0])
 
 
+def _split_infinite_frequency(ds: xr.Dataset, source: str) -> xr.Dataset:
+    """Move a plain Capytaine run's ω = ∞ entry (if any) off the grid into ``added_mass_inf``."""
+    if "omega" not in ds.dims or "added_mass" not in ds:
+        return ds
+    omega = np.asarray(ds["omega"].values, dtype=float)
+    infinite = np.isinf(omega)
+    if not np.any(infinite):
+        return ds
+    if "added_mass_inf" in ds:
+        raise DataError(f"{source}: has both an omega = inf entry and 'added_mass_inf'")
+    a_inf = ds["added_mass"].isel(omega=int(np.flatnonzero(infinite)[0])).drop_vars(
+        [c for c in ds["added_mass"].coords if c not in ("influenced_dof", "radiating_dof")],
+        errors="ignore")
+    out = ds.isel(omega=np.flatnonzero(~infinite))
+    out["added_mass_inf"] = a_inf.assign_attrs(units="kg")
+    return out
+
+
 def validate_dataset(ds: xr.Dataset, source: str | os.PathLike | None = None) -> xr.Dataset:
     """Check a database in Capytaine's layout and return its heave-only, complex-merged form.
 
@@ -179,7 +197,7 @@ def validate_dataset(ds: xr.Dataset, source: str | os.PathLike | None = None) ->
         file and the problem.
     """
     src = _source_name(source)
-    full = _merge_complex(ds)
+    full = _split_infinite_frequency(_merge_complex(ds), src)
     ds = _heave_only(full, src)
     omega = _check_omega(ds, src)
     if "omega" not in ds.dims:
