@@ -32,7 +32,7 @@ def fake_load(spec: str) -> SeaRecord:
     """``fake:N`` -> a deterministic record; ``fake:unreadable`` -> DataError."""
     if spec == "fake:unreadable":
         raise DataError(f"{spec}: not a record file")
-    seed = int(spec.split(":")[1])
+    seed = int(spec.split(":")[1].split("~")[0])  # fake:3~copy: the same content as fake:3
     z = np.random.default_rng(seed).standard_normal(256)
     return SeaRecord(z, 1.28, source=spec)
 
@@ -72,12 +72,14 @@ def _sweep(cfg, store, specs, client, **kw):
                      context_fn=fake_context, load_fn=fake_load, database_hash="test-db", **kw)
 
 
-def test_failures_are_stored_and_rerun_skips_everything(tmp_path, client):
+@pytest.mark.parametrize("load_on", ["worker", "client"])
+def test_failures_are_stored_and_rerun_skips_everything(tmp_path, client, load_on):
     cfg = default_config()
     store = tmp_path / "s.zarr"
-    specs = [f"fake:{i}" for i in range(20)] + ["fake:unreadable", "fake:3"]  # 3 twice
-    rep = _sweep(cfg, store, specs, client, window=3, flush_records=4)
-    assert (rep.n_done, rep.n_failed, rep.n_skipped, rep.n_lost) == (19, 2, 1, 0)
+    # fake:3 listed twice, and once more under another name with the same content
+    specs = [f"fake:{i}" for i in range(20)] + ["fake:unreadable", "fake:3", "fake:3~copy"]
+    rep = _sweep(cfg, store, specs, client, window=3, flush_records=4, load_on=load_on)
+    assert (rep.n_done, rep.n_failed, rep.n_skipped, rep.n_lost) == (19, 2, 2, 0)
     ds = open_sweep(store)
     assert ds.sizes["record"] == 21
     reasons = dict(zip(ds["record_source"].values, ds["record_reason"].values))
@@ -86,8 +88,8 @@ def test_failures_are_stored_and_rerun_skips_everything(tmp_path, client):
     expected = float(np.sum(fake_load("fake:7").elevation_m ** 2))
     got = ds.isel(record=list(ds["record_source"].values).index("fake:7"))
     np.testing.assert_array_equal(got["energy_absorbed_J"].values, expected)
-    again = _sweep(cfg, store, specs, client)
-    assert (again.n_skipped, again.n_done, again.n_failed) == (22, 0, 0)
+    again = _sweep(cfg, store, specs, client, load_on=load_on)
+    assert (again.n_skipped, again.n_done, again.n_failed) == (23, 0, 0)
     assert open_sweep(store).sizes["record"] == 21
 
 

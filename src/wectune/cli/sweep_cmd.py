@@ -16,12 +16,11 @@ import typer
 
 from wectune.cli._common import fail, print_json
 
-_HELP = """Run every record (× estimator parameter grid point) on a Dask cluster into a Zarr
-store; resumable: a re-run does only what the store does not hold yet.
-
-INPUTS is a study configuration (.toml, its records and combinations) and/or records: files,
-folders, path#block=N, builtin:S1 ... (records given here replace the configuration's).
-Without --scheduler a local cluster of --workers processes is started."""
+_HELP = ("Run every record (x estimator parameter grid point) on a Dask cluster into a Zarr "
+         "store; resumable: a re-run does only what the store does not hold yet.\n\n"
+         "INPUTS is a study configuration (.toml: records and combinations) and/or records "
+         "(files, folders, path#block=N, builtin:S1 ...), which replace the configuration's. "
+         "Without --scheduler a local cluster of --workers processes is started.")
 
 
 def _config_and_specs(inputs: list[str]):
@@ -107,6 +106,9 @@ def register(app: typer.Typer) -> None:
             None, "--report", help="Write the study report of --store into this folder."),
         group: Optional[str] = typer.Option(
             None, "--group", help="Configuration group of the store (for --summary/--report)."),
+        ship_records: bool = typer.Option(
+            False, "--ship-records", help="Read the records here and send them to the "
+                                          "workers (workers without access to the files)."),
         as_json: bool = typer.Option(False, "--json", help="Print JSON."),
         progress: bool = typer.Option(True, "--progress/--no-progress",
                                       help="Progress bar on stderr."),
@@ -133,7 +135,8 @@ def register(app: typer.Typer) -> None:
         grid = sw.load_param_grid(param_grid, cfg) if param_grid is not None else None
         with _sigterm_as_interrupt():
             rep = sw.run_sweep(cfg, store, specs, grid=grid, scheduler=scheduler,
-                               n_workers=workers, window=window, progress=progress)
+                               n_workers=workers, window=window, progress=progress,
+                               load_on="client" if ship_records else "worker")
         others = sorted(set(rep.groups_before) - set(rep.groups))
         if rep.new_groups and others:
             typer.echo(f"wectune: note: the configuration differs from the one(s) in {store} "

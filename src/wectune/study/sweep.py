@@ -207,7 +207,8 @@ def default_run(record, cfg, db, rss):
     return run_record(record, cfg, db, rss)
 
 
-def run_task(record, cfg, key: str, run_fn: RunFn, context_fn: ContextFn) -> RecordOutcome:
+def run_task(record, stamp: str, key: str, cfg, run_fn: RunFn,
+             context_fn: ContextFn) -> RecordOutcome:
     """One task: all combinations of one record; a failing record becomes a failed outcome.
 
     The context (database) is not guarded: if it cannot be built, no record can run, and the
@@ -220,9 +221,21 @@ def run_task(record, cfg, key: str, run_fn: RunFn, context_fn: ContextFn) -> Rec
         attrs = result.dataset.attrs
         info["label"] = str(attrs.get("label", info["label"]))
         info["mean_after_s"] = float(attrs.get("mean_after_s", math.nan))
-        return RecordOutcome.from_dataset(key, result.dataset, info)
+        outcome = RecordOutcome.from_dataset(key, result.dataset, info)
     except Exception as exc:  # noqa: BLE001 - any failure of one record is stored, with its type
-        return RecordOutcome.failure(key, exc, info)
+        outcome = RecordOutcome.failure(key, exc, info)
+    outcome.stamp = stamp
+    return outcome
+
+
+def run_spec_task(spec: str, stamp: str, load_fn: Callable, cfg, run_fn: RunFn,
+                  context_fn: ContextFn) -> RecordOutcome:
+    """One task that reads its record on the worker, then runs like :func:`run_task`."""
+    try:
+        record = load_fn(spec)
+    except WectuneError as exc:
+        return RecordOutcome.failure(unreadable_key(spec), exc, {"source": spec}, stamp=stamp)
+    return run_task(record, stamp, record.content_hash(), cfg, run_fn, context_fn)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -237,7 +250,9 @@ class GroupPlan:
     config_hash: str
     parameters: dict
     group: SweepGroup
-    done: set[str] = field(default_factory=set)
+    done: set[str] = field(default_factory=set)        # keys committed or accepted
+    stamps: set[str] = field(default_factory=set)      # sources committed or submitted
+    submitted: set[str] = field(default_factory=set)   # keys in flight (client loading)
     buffer: list[RecordOutcome] = field(default_factory=list)
 
 
@@ -315,7 +330,8 @@ def plan_groups(store: SweepStore, cfgs: list[tuple[Any, dict]], database_hash: 
         if group.name not in existing:
             new.append(group.name)
         plans.append(GroupPlan(cfg=cfg, config_hash=chash, parameters=params, group=group,
-                               done=set(group.committed_keys())))
+                               done=set(group.committed_keys()),
+                               stamps=set(group.committed_stamps())))
     return plans, new
 
 
@@ -398,34 +414,62 @@ def dask_client(scheduler: str | None, n_workers: int) -> Iterator[Any]:
         cluster.close()
 
 
-def _tasks(specs: Iterable[str], plans: list[GroupPlan], load_fn: Callable,
-           report: SweepReport, on_unreadable: Callable,
-           bar: "_Progress") -> Iterator[tuple[Any, GroupPlan, str]]:
-    """(record, plan, key) still to run, loading each record once for all its configurations."""
+def source_stamp(spec: str) -> str:
+    """Identity of a record's source without reading it: the spec, and for a file its size
+    and modification time (a changed file gets a new stamp and is read again)."""
+    path = Path(spec.partition("#")[0])
+    try:
+        st = path.stat()
+    except OSError:
+        return spec
+    return f"{spec}|{st.st_size}|{st.st_mtime_ns}"
+
+
+def _client_tasks(specs: Iterable[str], plans: list[GroupPlan], load_fn: Callable,
+                  report: SweepReport, on_unreadable: Callable,
+                  bar: "_Progress") -> Iterator[tuple[tuple, GroupPlan, str]]:
+    """Tasks whose record is read here and shipped to the worker (no shared files needed)."""
     for spec in specs:
+        stamp = source_stamp(spec)
+        todo = [p for p in plans if stamp not in p.stamps]
+        _skip(report, bar, len(plans) - len(todo))
+        if not todo:
+            continue
         try:
             record = load_fn(spec)
         except WectuneError as exc:
             key = unreadable_key(spec)
-            for plan in plans:
-                report.n_tasks += 1
-                if key in plan.done:
-                    report.n_skipped += 1
-                    bar.skip()
-                    continue
-                plan.done.add(key)
-                on_unreadable(plan, RecordOutcome.failure(key, exc, {"source": spec}))
+            for plan in todo:
+                on_unreadable(plan, RecordOutcome.failure(key, exc, {"source": spec},
+                                                          stamp=stamp))
             continue
         key = record.content_hash()
-        for plan in plans:
-            report.n_tasks += 1
-            if key in plan.done:
-                report.n_skipped += 1
-                bar.skip()
+        for plan in todo:
+            if key in plan.done or key in plan.submitted:
+                _skip(report, bar, 1)  # the same content under another name
                 continue
-            # marked at submission: the same content under two names is run once
-            plan.done.add(key)
-            yield record, plan, key
+            plan.submitted.add(key)
+            plan.stamps.add(stamp)
+            yield (run_task, record, stamp, key), plan, key
+
+
+def _worker_tasks(specs: Iterable[str], plans: list[GroupPlan], load_fn: Callable,
+                  report: SweepReport, bar: "_Progress") -> Iterator[tuple[tuple, GroupPlan, str]]:
+    """Tasks whose record the worker reads itself (the client only stats the file)."""
+    for spec in specs:
+        stamp = source_stamp(spec)
+        for plan in plans:
+            if stamp in plan.stamps:
+                _skip(report, bar, 1)
+                continue
+            plan.stamps.add(stamp)
+            yield (run_spec_task, spec, stamp, load_fn), plan, stamp
+
+
+def _skip(report: SweepReport, bar: "_Progress", n: int) -> None:
+    report.n_skipped += n
+    for _ in range(n):
+        bar.skip()
 
 
 def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
@@ -434,7 +478,7 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
               flush_records: int = 32, flush_seconds: float = 2.0, progress: bool = False,
               run_fn: RunFn = default_run, context_fn: ContextFn = default_context,
               load_fn: Callable = default_load, database_hash: str | None = None,
-              client=None) -> SweepReport:
+              load_on: str = "worker", client=None) -> SweepReport:
     """Run every record of ``specs`` under ``cfg`` (and each grid point) into a Zarr store.
 
     Parameters
@@ -462,6 +506,11 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
         study's ``run_record``, the configuration's database, ``load_record``).
     database_hash : str, optional
         Content hash of the database (default: load it here and hash it).
+    load_on : {"worker", "client"}
+        Where records are read. ``"worker"`` (default): each worker reads its record, the
+        client only stats the files (fast, but the workers must see the files: same machine
+        or a shared file system). ``"client"``: the client reads each record and ships it
+        (for workers without access to the data).
     client : distributed.Client, optional
         Use this client instead of creating one (``scheduler`` and ``n_workers`` ignored).
 
@@ -479,7 +528,8 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
     before = [g.name for g in store.groups()]
     plans, new_groups = plan_groups(store, cfgs, database_hash, __version__)
     report = SweepReport(store=str(store_path), groups=[p.group.name for p in plans],
-                         new_groups=new_groups, groups_before=before)
+                         new_groups=new_groups, groups_before=before,
+                         n_tasks=len(specs) * len(plans))
     bar = _Progress(progress, total=len(specs) * len(plans))
     last_flush = [time.perf_counter()]
 
@@ -497,6 +547,13 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
         last_flush[0] = time.perf_counter()
 
     def accept(plan: GroupPlan, outcome: RecordOutcome) -> None:
+        plan.submitted.discard(outcome.key)
+        if outcome.key in plan.done:
+            # the same content under another name, found by the worker: stored once
+            report.n_skipped += 1
+            bar.skip()
+            return
+        plan.done.add(outcome.key)
         plan.buffer.append(outcome)
         if outcome.status == "ok":
             report.n_done += 1
@@ -506,7 +563,12 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
         flush()
 
     try:
-        tasks = _tasks(specs, plans, load_fn, report, accept, bar)
+        if load_on == "client":
+            tasks = _client_tasks(specs, plans, load_fn, report, accept, bar)
+        elif load_on == "worker":
+            tasks = _worker_tasks(specs, plans, load_fn, report, bar)
+        else:
+            raise ConfigError(f"load_on must be 'worker' or 'client', got {load_on!r}")
         first = next(tasks, None)
         if first is not None:  # nothing to run: no cluster to start
             with contextlib.ExitStack() as stack:
@@ -532,7 +594,7 @@ def _drive(client, tasks: Iterator, accept: Callable, report: SweepReport, windo
     if window is None:
         n_workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
         window = 4 * n_workers
-    inflight: dict[Any, tuple[GroupPlan, str]] = {}
+    inflight: dict[Any, tuple[GroupPlan, str, str]] = {}
     # Results are fetched by as_completed in the background (one round trip per result
     # would cost the client more than a record's bookkeeping).
     ac = as_completed(with_results=True, raise_errors=False)
@@ -542,27 +604,29 @@ def _drive(client, tasks: Iterator, accept: Callable, report: SweepReport, windo
             item = next(tasks, None)
             if item is None:
                 return
-            record, plan, key = item
-            fut = client.submit(run_task, record, plan.cfg, key, run_fn, context_fn,
-                                key=f"wectune-record-{plan.config_hash[:12]}-{key[:24]}",
+            (fn, *args), plan, ident = item
+            task_id = hashlib.sha256(ident.encode()).hexdigest()[:24]
+            fut = client.submit(fn, *args, plan.cfg, run_fn, context_fn,
+                                key=f"wectune-record-{plan.config_hash[:12]}-{task_id}",
                                 retries=retries, pure=False)
-            inflight[fut] = (plan, key)
+            inflight[fut] = (plan, ident, args[1])
             ac.add(fut)
 
     try:
         top_up()
         for fut, result in ac:
-            plan, key = inflight.pop(fut)
+            plan, ident, stamp = inflight.pop(fut)
             if fut.status == "finished" and isinstance(result, RecordOutcome):
                 accept(plan, result)
             else:
                 # The cluster lost the task (a worker died too often, or it was cancelled):
                 # not stored, so the next run does it.
                 exc = result[1] if isinstance(result, tuple) else result
-                plan.done.discard(key)
+                plan.submitted.discard(ident)
+                plan.stamps.discard(stamp)
                 report.n_lost += 1
-                report.lost.append(f"{key[:12]}: {type(exc).__name__}: {exc}")
-                log.warning("task for record %s lost: %s", key[:12], exc)
+                report.lost.append(f"{stamp}: {type(exc).__name__}: {exc}")
+                log.warning("task for %s lost: %s", stamp, exc)
             fut.release()
             top_up()
     finally:

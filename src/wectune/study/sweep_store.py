@@ -40,7 +40,8 @@ STORE_FORMAT = 1
 #: Records per chunk along ``record`` (about 32 kB per float metric of 16 combinations).
 RECORD_CHUNK = 256
 #: Per-record bookkeeping variables (strings) present in every group.
-RECORD_TEXT_VARS = ("record_key", "record_status", "record_reason", "record_source",
+RECORD_TEXT_VARS = ("record_key", "record_stamp", "record_status", "record_reason",
+                    "record_source",
                     "record_label", "record_station", "record_start_time", "record_quality")
 #: Per-record bookkeeping variables (numbers) present in every group.
 RECORD_NUMBER_VARS = {"record_fs_hz": "Hz", "record_n_samples": "1", "record_duration_s": "s",
@@ -62,6 +63,9 @@ class RecordOutcome:
         ``"ok"`` or ``"failed"``.
     reason : str
         ``"<ExceptionType>: message"`` for a failed record, else ``""``.
+    stamp : str
+        Identity of the source as the client saw it (spec, file size and modification
+        time): lets a re-run skip a record without reading it.
     info : dict
         Provenance: source, station, start_time, fs_hz, n_samples, duration_s, quality (list),
         label, mean_after_s.
@@ -76,6 +80,7 @@ class RecordOutcome:
     key: str
     status: str
     reason: str = ""
+    stamp: str = ""
     info: dict = field(default_factory=dict)
     variables: dict = field(default_factory=dict)
     static: dict = field(default_factory=dict)
@@ -96,8 +101,10 @@ class RecordOutcome:
         return cls(key=key, status="ok", info=info, variables=variables, static=static)
 
     @classmethod
-    def failure(cls, key: str, exc: BaseException, info: dict) -> "RecordOutcome":
-        return cls(key=key, status="failed", reason=f"{type(exc).__name__}: {exc}", info=info)
+    def failure(cls, key: str, exc: BaseException, info: dict,
+                stamp: str = "") -> "RecordOutcome":
+        return cls(key=key, status="failed", reason=f"{type(exc).__name__}: {exc}", info=info,
+                   stamp=stamp)
 
 
 def _units(var) -> dict:
@@ -150,6 +157,11 @@ class SweepGroup:
         if n == 0:
             return []
         return [str(k) for k in self._g["record_key"][:n]]
+
+    def committed_stamps(self) -> list[str]:
+        """Source stamps of the committed slots (see :class:`RecordOutcome`)."""
+        n = self.n_committed
+        return [] if n == 0 else [str(s) for s in self._g["record_stamp"][:n]]
 
     def committed_status(self) -> list[str]:
         n = self.n_committed
@@ -306,6 +318,8 @@ def _is_text(dtype: Any) -> bool:
 def _text_field(name: str, o: RecordOutcome) -> str:
     if name == "record_key":
         return o.key
+    if name == "record_stamp":
+        return o.stamp
     if name == "record_status":
         return o.status
     if name == "record_reason":
