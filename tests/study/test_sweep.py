@@ -96,8 +96,9 @@ def _wait_committed(store: Path, at_least: int, proc: subprocess.Popen, timeout:
 
 
 def _sweep_cli(specs: list[str], store: Path, *extra: str) -> list[str]:
+    # frequent commits, so that a kill lands while most records are still to do
     return [PYTHON, "-m", "wectune", "sweep", *specs, "--store", str(store), "--no-progress",
-            "--json", *extra]
+            "--json", "--commit-every", "0.3", *extra]
 
 
 def _assert_same_records(ds, ref):

@@ -100,6 +100,9 @@ def register(app: typer.Typer) -> None:
                                        "records."),
         window: Optional[int] = typer.Option(
             None, "--window", help="Tasks in flight at once (default 4 per worker)."),
+        commit_every: float = typer.Option(
+            2.0, "--commit-every", help="Commit arrived results at least this often, s (what "
+                                        "a crash of the client can cost)."),
         summary: Optional[Path] = typer.Option(
             None, "--summary", help="Print the summary of this store instead of running."),
         report: Optional[Path] = typer.Option(
@@ -131,11 +134,14 @@ def register(app: typer.Typer) -> None:
             fail("give a configuration file and/or records to sweep")
         if window is not None and window < 1:
             fail(f"--window must be at least 1, got {window}")
+        if not (math.isfinite(commit_every) and commit_every > 0):
+            fail(f"--commit-every must be a positive number of seconds, got {commit_every}")
         cfg, specs = _config_and_specs(list(inputs))
         grid = sw.load_param_grid(param_grid, cfg) if param_grid is not None else None
         with _sigterm_as_interrupt():
             rep = sw.run_sweep(cfg, store, specs, grid=grid, scheduler=scheduler,
                                n_workers=workers, window=window, progress=progress,
+                               flush_seconds=commit_every,
                                load_on="client" if ship_records else "worker")
         others = sorted(set(rep.groups_before) - set(rep.groups))
         if rep.new_groups and others:
