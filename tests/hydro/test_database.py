@@ -6,6 +6,8 @@ import warnings
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wectune.errors import DataError, ParameterError
 from wectune.hydro import HydroDatabase, OutOfGridWarning, load_database
@@ -141,3 +143,16 @@ def test_plain_capytaine_run_with_omega_inf_on_its_grid(small_db, tmp_path):
     db = load_database(path)
     assert db.added_mass_inf_kg == pytest.approx(1.234e5)
     assert np.isfinite(db.omega_max) and db.omega_rad_s.size == small_db.omega_rad_s.size
+
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(min_value=0.02, max_value=4.0))
+def test_interpolated_values_stay_between_neighbours(shipped_db, w):
+    db = shipped_db
+    grid = db.omega_rad_s
+    i = min(max(int(np.searchsorted(grid, w)) - 1, 0), grid.size - 2)
+    for f in (db.added_mass_kg, db.radiation_damping_N_s_per_m):
+        lo, hi = sorted(f(grid[i:i + 2]))
+        assert lo - 1e-9 * abs(hi) <= f(w) <= hi + 1e-9 * abs(hi)
+    assert db.radiation_damping_N_s_per_m(w) >= 0.0
