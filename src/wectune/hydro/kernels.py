@@ -23,7 +23,19 @@ import numpy as np
 from wectune.errors import ParameterError
 
 
+# Times per block: bounds the (n_times × n_omega) work arrays to a few MB.
+_BLOCK = 2048
+
+
 def _segment_integral(omega: np.ndarray, values: np.ndarray, t_s: np.ndarray) -> np.ndarray:
+    """∫ f(ω) exp(iωt) dω for piecewise-linear f, evaluated in blocks of times."""
+    t = np.asarray(t_s, dtype=float)
+    return np.concatenate([_segment_integral_block(omega, values, t[i:i + _BLOCK])
+                           for i in range(0, t.size, _BLOCK)] or [np.zeros(0, complex)])
+
+
+def _segment_integral_block(omega: np.ndarray, values: np.ndarray, t_s: np.ndarray
+                            ) -> np.ndarray:
     """∫ f(ω) exp(iωt) dω for piecewise-linear f on the nodes ``omega`` (complex result).
 
     On a segment [a, b] with f = fa + s (ω − a):
