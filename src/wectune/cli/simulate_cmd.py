@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 from typing import Optional
 
@@ -77,7 +78,7 @@ def _simulate(
 ) -> None:
     """Simulate the body under a PTO tuned to an estimated (or constant) wave frequency."""
     from wectune.control import CONTROLLERS
-    from wectune.hydro import load_database
+    from wectune.hydro import OutOfGridWarning, load_database
     from wectune.io import write_netcdf_atomic
     from wectune.sim import simulate
 
@@ -91,8 +92,12 @@ def _simulate(
 
     db = load_database(hydro)
     rec = load_record(record)
-    stats = sea_state_statistics(rec, db)
-    fe = excitation_force(rec, db)
+    with warnings.catch_warnings():
+        # A record's FFT grid runs from 0 to Nyquist, past the database grid by construction;
+        # the database's documented out-of-grid rule is intended there.
+        warnings.filterwarnings("ignore", category=OutOfGridWarning)
+        stats = sea_state_statistics(rec, db)
+        fe = excitation_force(rec, db)
     omega_hat, est_info = omega_estimate(kind, const, fe, rec, stats)
     res = simulate(fe, db, controller, omega_hat=omega_hat, fmax_N=fmax_N, dt_s=dt,
                    wave_power_W_per_m=stats["wave_power_W_per_m"],
