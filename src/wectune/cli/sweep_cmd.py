@@ -39,17 +39,19 @@ def _config_and_specs(inputs: list[str]):
 
 
 @contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM (a batch system stopping the job) ends the sweep like Ctrl-C: results that
-    arrived are committed first."""
+def _stop_signals_interrupt():
+    """Ctrl-C (SIGINT) and SIGTERM (a batch system stopping the job) end the sweep the same
+    way: results that arrived are committed first. SIGINT is set explicitly because a shell
+    starts background jobs with it ignored."""
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, handler)
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 def _fmt(value, digits: int = 3) -> str:
@@ -138,7 +140,7 @@ def register(app: typer.Typer) -> None:
             fail(f"--commit-every must be a positive number of seconds, got {commit_every}")
         cfg, specs = _config_and_specs(list(inputs))
         grid = sw.load_param_grid(param_grid, cfg) if param_grid is not None else None
-        with _sigterm_as_interrupt():
+        with _stop_signals_interrupt():
             rep = sw.run_sweep(cfg, store, specs, grid=grid, scheduler=scheduler,
                                n_workers=workers, window=window, progress=progress,
                                flush_seconds=commit_every,
