@@ -83,3 +83,17 @@ def test_coarse_regeneration_matches_shipped_database(tmp_path, shipped_db, caps
         shipped_db.natural_frequency_rad_s(), abs=0.005)
     assert coarse.dataset.attrs["capytaine_version"]
     assert float(coarse.dataset.attrs["panel_size_m"]) == 0.5
+
+
+def test_hydro_warns_when_mass_is_not_the_displaced_mass():
+    from wectune.cli.hydro_cmd import _warn_if_not_floating
+    from wectune.hydro.bem import CylinderSpec
+    import io
+    import contextlib
+
+    buf = io.StringIO()
+    with contextlib.redirect_stderr(buf):
+        _warn_if_not_floating(CylinderSpec())                        # paper body: 3.2e5 vs 3.22e5
+        assert buf.getvalue() == ""
+        _warn_if_not_floating(CylinderSpec(radius_m=3.0))            # mass left at 3.2e5
+    assert "hydrostatic equilibrium" in buf.getvalue()

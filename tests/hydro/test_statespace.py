@@ -73,3 +73,8 @@ def test_bad_tolerance_is_refused(shipped_db):
         radiation_state_space(shipped_db, rel_tol=0.0)
     with pytest.raises(ParameterError, match="no stable order"):
         radiation_state_space(shipped_db, rel_tol=1e-9, max_order=3)
+
+
+def test_sampling_step_must_resolve_the_grid(shipped_db):
+    with pytest.raises(ParameterError, match="does not resolve"):
+        radiation_state_space(shipped_db, dt_s=1.0)

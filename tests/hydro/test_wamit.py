@@ -79,3 +79,17 @@ def test_missing_or_garbled_files(shipped_db, tmp_path):
     (tmp_path / "cyl.hst").write_text("3 3 abc\n")
     with pytest.raises(DataError, match=r"cyl\.hst:1: not a numeric"):
         import_wamit(stem, mass_kg=3.2e5)
+
+
+def test_cli_import_writes_a_database(shipped_db, tmp_path, capsys):
+    from wectune.cli import main
+
+    stem = tmp_path / "cyl"
+    _export(shipped_db, stem)
+    out = tmp_path / "from_wamit.nc"
+    assert main(["hydro-wamit", str(stem), "-o", str(out), "--mass", "3.2e5", "--json"]) == 0
+    payload = __import__("json").loads(capsys.readouterr().out)
+    assert payload["natural_frequency_rad_s"] == pytest.approx(
+        shipped_db.natural_frequency_rad_s(), rel=1e-5)
+    assert main(["hydro-wamit", str(tmp_path / "nothing"), "-o", str(out), "--mass", "1"]) == 2
+    assert "WAMIT file not found" in capsys.readouterr().err

@@ -30,6 +30,15 @@ def _logs_to_stderr() -> None:
             handler.console = stderr
 
 
+def _warn_if_not_floating(spec) -> None:
+    """A freely floating body has the displaced mass; say so when the given mass differs."""
+    displaced = spec.rho_kg_m3 * math.pi * spec.radius_m ** 2 * spec.draught_m
+    if abs(spec.mass_kg - displaced) > 0.05 * displaced:
+        typer.echo(f"wectune: warning: --mass {spec.mass_kg:g} kg differs from the displaced "
+                   f"mass rho*pi*r^2*d = {displaced:g} kg by more than 5 %: the body is not "
+                   "in hydrostatic equilibrium", err=True)
+
+
 def _hydro(
     output: Path = typer.Option(..., "-o", "--output", help="netCDF file to write."),
     radius: float = typer.Option(5.0, "--radius", help="Cylinder radius, m."),
@@ -66,6 +75,7 @@ def _hydro(
                         water_depth_m=water_depth, panel_size_m=panel_size, lid=lid,
                         rho_kg_m3=rho, g_m_s2=g)
     spec.validate()
+    _warn_if_not_floating(spec)
     grid = np.linspace(omega_min, omega_max, n_omega)
     with Progress(TextColumn("BEM solves"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(),
@@ -102,7 +112,43 @@ def _info(
         typer.echo(f"{key:32s} {value}")
 
 
+def _hydro_wamit(
+    stem: Path = typer.Argument(..., help="WAMIT output path without extension "
+                                          "(reads STEM.1, STEM.3, STEM.hst)."),
+    output: Path = typer.Option(..., "-o", "--output", help="netCDF file to write."),
+    mass: float = typer.Option(..., "--mass", help="Body mass, kg (not in WAMIT's outputs)."),
+    rho: float = typer.Option(1025.0, "--rho", help="Water density of the run, kg/m^3."),
+    g: float = typer.Option(9.81, "--g", help="Gravity of the run, m/s^2."),
+    length_scale: float = typer.Option(1.0, "--length-scale",
+                                       help="WAMIT's ULEN, m (undoes non-dimensionalisation)."),
+    radius: float = typer.Option(math.nan, "--radius", help="Body radius, m (metadata)."),
+    draught: float = typer.Option(math.nan, "--draught", help="Draught, m (metadata)."),
+    water_depth: float = typer.Option(math.inf, "--water-depth", help="Water depth, m."),
+    wave_direction: float = typer.Option(0.0, "--wave-direction",
+                                         help="Heading taken from the .3 file, degrees."),
+    omega_first: bool = typer.Option(False, "--omega-column",
+                                     help="First column holds omega (rad/s), not the period."),
+    json_out: bool = typer.Option(False, "--json", help="Print the database summary as JSON."),
+) -> None:
+    """Import WAMIT .1/.3/.hst outputs of a heaving body into a wectune database."""
+    from wectune.hydro.wamit import import_wamit
+
+    db = import_wamit(stem, mass_kg=mass, radius_m=radius, draught_m=draught, rho_kg_m3=rho,
+                      g_m_s2=g, length_scale_m=length_scale, water_depth_m=water_depth,
+                      wave_direction_deg=wave_direction,
+                      period_column="omega" if omega_first else "period")
+    db.save(output)
+    summary = db.summary()
+    summary["source"] = str(output)
+    if json_out:
+        print_json(summary)
+    else:
+        typer.echo(f"wrote {output}: natural frequency {summary['natural_frequency_rad_s']:.4f} "
+                   f"rad/s, {summary['n_omega']} frequencies", err=True)
+
+
 def register(app: typer.Typer) -> None:
     """Add this area's commands to app."""
     app.command("hydro")(_hydro)
+    app.command("hydro-wamit")(_hydro_wamit)
     app.command("info")(_info)

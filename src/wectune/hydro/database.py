@@ -522,8 +522,10 @@ def build_dataset(omega_rad_s, added_mass_kg, radiation_damping_N_s_per_m, excit
                                                                         [0.0], {"units": "rad"}),
         "rho": float(rho_kg_m3), "g": float(g_m_s2), "water_depth": float(water_depth_m),
     })
-    ds.attrs.update({"radius_m": float(radius_m), "draught_m": float(draught_m),
-                     "complex_convention": "exp(-i omega t) (Capytaine)"})
+    # Geometry is metadata: unknown (NaN) values are left out rather than stored as NaN.
+    ds.attrs.update({k: float(v) for k, v in (("radius_m", radius_m), ("draught_m", draught_m))
+                     if math.isfinite(float(v))})
+    ds.attrs["complex_convention"] = "exp(-i omega t) (Capytaine)"
     if attrs:
         ds.attrs.update({k: v for k, v in attrs.items() if v is not None})
     return ds

@@ -118,6 +118,9 @@ def radiation_state_space(db, rel_tol: float = 0.01, *, dt_s: float = 0.05,
                              f"{duration_s!r}")
     if not (2 <= max_order):
         raise ParameterError(f"max_order must be at least 2, got {max_order!r}")
+    if np.pi / dt_s < db.omega_max:
+        raise ParameterError(f"dt_s = {dt_s:g} s does not resolve the database's highest "
+                             f"frequency {db.omega_max:g} rad/s (need pi/dt_s above it)")
     n_samples = int(round(duration_s / dt_s)) + 1
     n_rows = n_samples // 2
     t = dt_s * np.arange(n_samples)

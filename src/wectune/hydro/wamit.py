@@ -127,7 +127,7 @@ def import_wamit(stem: str | os.PathLike, *, mass_kg: float, radius_m: float = m
                  draught_m: float = math.nan, rho_kg_m3: float = RHO_SEAWATER_KG_M3,
                  g_m_s2: float = GRAVITY_M_S2, length_scale_m: float = 1.0,
                  water_depth_m: float = math.inf, period_column: str = "period",
-                 added_mass_inf_kg: float | None = None,
+                 added_mass_inf_kg: float | None = None, wave_direction_deg: float = 0.0,
                  rel_tol_grid: float = 1e-5) -> HydroDatabase:
     """Build a :class:`HydroDatabase` from ``<stem>.1``, ``<stem>.3`` and ``<stem>.hst``.
 
@@ -147,6 +147,8 @@ def import_wamit(stem: str | os.PathLike, *, mass_kg: float, radius_m: float = m
         What the first column holds.
     added_mass_inf_kg : float, optional
         A∞ when the ``.1`` file has no PER = 0 line.
+    wave_direction_deg : float, optional
+        Heading (BETA, degrees) taken from the ``.3`` file.
     rel_tol_grid : float
         Tolerance for matching the ``.1`` and ``.3`` frequency grids (relative).
 
@@ -166,7 +168,8 @@ def import_wamit(stem: str | os.PathLike, *, mass_kg: float, radius_m: float = m
     omega, a, b, a_inf = read_wamit_1(p1, rho_kg_m3=rho_kg_m3, length_scale_m=length_scale_m,
                                       period_column=period_column)
     omega3, force = read_wamit_3(p3, rho_kg_m3=rho_kg_m3, g_m_s2=g_m_s2,
-                                 length_scale_m=length_scale_m, period_column=period_column)
+                                 length_scale_m=length_scale_m, period_column=period_column,
+                                 wave_direction_deg=wave_direction_deg)
     if omega3.shape != omega.shape or not np.allclose(omega3, omega, rtol=rel_tol_grid, atol=0):
         raise DataError(f"{p3}: frequency grid ({omega3.size} values) differs from {p1} "
                         f"({omega.size} values)")
