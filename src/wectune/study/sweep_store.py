@@ -137,6 +137,8 @@ class SweepGroup:
         # labels and static coordinates already checked (read once, not per record)
         self._known: dict[str, np.ndarray] = {}
         self._array_names: set[str] | None = None
+        self._capacity_cache: int | None = None
+        self._arrays_cache: dict[str, zarr.Array] | None = None
 
     # -- reading ---------------------------------------------------------------------------
     @property
@@ -169,11 +171,16 @@ class SweepGroup:
 
     # -- writing ---------------------------------------------------------------------------
     def _capacity(self) -> int:
-        return int(self._g["record_key"].shape[0])
+        if self._capacity_cache is None:
+            self._capacity_cache = int(self._g["record_key"].shape[0])
+        return self._capacity_cache
 
     def _arrays(self) -> dict[str, zarr.Array]:
-        """The arrays along ``record`` (coordinates of the combinations excluded)."""
-        return {name: arr for name, arr in self._g.arrays() if not arr.attrs.get(STATIC_ATTR)}
+        """The arrays along ``record`` (coordinates stored once excluded)."""
+        if self._arrays_cache is None:
+            self._arrays_cache = {name: arr for name, arr in self._g.arrays()
+                                  if not arr.attrs.get(STATIC_ATTR)}
+        return self._arrays_cache
 
     def _stored(self, name: str) -> np.ndarray:
         """Values of a coordinate array (read once, then from memory)."""
@@ -211,6 +218,7 @@ class SweepGroup:
                                        attributes={**attrs, STATIC_ATTR: True})
             arr[...] = values.astype(object) if dtype is str else values
             names.add(name)
+            self._arrays_cache = None
         capacity = self._capacity()
         for name, (dims, values, attrs) in outcome.variables.items():
             if name in names:
@@ -221,6 +229,7 @@ class SweepGroup:
                                  dtype=dtype, fill_value=fill,
                                  dimension_names=["record", *dims], attributes=dict(attrs))
             names.add(name)
+            self._arrays_cache = None
 
     def append(self, outcomes: list[RecordOutcome]) -> int:
         """Write ``outcomes`` after the committed slots and commit them; returns how many.
@@ -242,8 +251,12 @@ class SweepGroup:
         stop = start + len(fresh)
         arrays = self._arrays()
         if self._capacity() < stop:
+            # grow by whole chunks and at least doubling: few metadata rewrites per sweep
+            capacity = max(stop, 2 * self._capacity())
+            capacity = -(-capacity // RECORD_CHUNK) * RECORD_CHUNK
             for arr in arrays.values():
-                arr.resize((stop,) + arr.shape[1:])
+                arr.resize((capacity,) + arr.shape[1:])
+            self._capacity_cache = capacity
         for name, arr in arrays.items():
             arr[start:stop] = self._column(name, arr, fresh)
         self._commit(stop)
@@ -281,6 +294,8 @@ class SweepGroup:
         # labels and static coordinates already checked (read once, not per record)
         self._known: dict[str, np.ndarray] = {}
         self._array_names: set[str] | None = None
+        self._capacity_cache: int | None = None
+        self._arrays_cache: dict[str, zarr.Array] | None = None
 
     # -- reading as xarray -----------------------------------------------------------------
     def to_dataset(self, store_path: str | os.PathLike, *, only_ok: bool = False) -> xr.Dataset:
