@@ -475,7 +475,7 @@ def _skip(report: SweepReport, bar: "_Progress", n: int) -> None:
 def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
               grid: list[dict] | None = None, scheduler: str | None = None,
               n_workers: int = 2, window: int | None = None, retries: int = 2,
-              flush_records: int = 32, flush_seconds: float = 2.0, progress: bool = False,
+              flush_records: int = 256, flush_seconds: float = 2.0, progress: bool = False,
               run_fn: RunFn = default_run, context_fn: ContextFn = default_context,
               load_fn: Callable = default_load, database_hash: str | None = None,
               load_on: str = "worker", client=None) -> SweepReport:
