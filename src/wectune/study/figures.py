@@ -311,7 +311,7 @@ FIGURE_CAPTIONS = {
 
 def make_figures(ds: xr.Dataset, spectra: dict[str, xr.Dataset],
                  details: dict[str, xr.Dataset], folder: Path, *, two_wave: str,
-                 window_s: tuple[float, float]) -> dict[str, str]:
+                 window_s: tuple[float, float], executor=None) -> dict[str, str]:
     """Draw every figure the study's data allow; return {figure key: path}.
 
     Parameters
@@ -328,6 +328,8 @@ def make_figures(ds: xr.Dataset, spectra: dict[str, xr.Dataset],
         Label of the two-wave case.
     window_s : (float, float)
         Start and length of the time-series window, s.
+    executor : concurrent.futures.Executor, optional
+        Draw the figures in parallel on it (each figure is independent).
     """
     from wectune.study.claims import _View
 
@@ -341,16 +343,21 @@ def make_figures(ds: xr.Dataset, spectra: dict[str, xr.Dataset],
     rc_cases = [k for k in (view.unconstrained, view.constrained) if k is not None]
     chosen = {k: v for k, v in details.items() if k != two_wave}
     f = {k: folder / v for k, v in FIGURE_FILES.items()}
-    out = {
-        "wave_spectra": spectra_figure(spectra, "wave_spectrum", f["wave_spectra"]),
-        "force_spectra": spectra_figure(spectra, "force_spectrum", f["force_spectra"]),
-        "two_wave": two_wave_figure(ds, details.get(two_wave), f["two_wave"]),
-        "estimates": estimates_figure(ds, chosen, f["estimates"]),
-        "cwr_pc": cwr_pc_figure(ds, seas, constrained, f["cwr_pc"]),
-        "pc_rating": pc_rating_figure(ds, seas, constrained, f["pc_rating"]),
-        "cwr_rc": cwr_rc_figure(ds, seas, rc_cases, f["cwr_rc"]),
-        "rc_rating": rc_rating_figure(ds, seas, rc_cases, f["rc_rating"]),
-        "timeseries": timeseries_figure(ds, chosen, window_s, f["timeseries"]),
-        "energy": energy_figure(ds, chosen, f["energy"]),
+    jobs = {
+        "wave_spectra": (spectra_figure, spectra, "wave_spectrum", f["wave_spectra"]),
+        "force_spectra": (spectra_figure, spectra, "force_spectrum", f["force_spectra"]),
+        "two_wave": (two_wave_figure, ds, details.get(two_wave), f["two_wave"]),
+        "estimates": (estimates_figure, ds, chosen, f["estimates"]),
+        "cwr_pc": (cwr_pc_figure, ds, seas, constrained, f["cwr_pc"]),
+        "pc_rating": (pc_rating_figure, ds, seas, constrained, f["pc_rating"]),
+        "cwr_rc": (cwr_rc_figure, ds, seas, rc_cases, f["cwr_rc"]),
+        "rc_rating": (rc_rating_figure, ds, seas, rc_cases, f["rc_rating"]),
+        "timeseries": (timeseries_figure, ds, chosen, window_s, f["timeseries"]),
+        "energy": (energy_figure, ds, chosen, f["energy"]),
     }
+    if executor is None:
+        out = {k: fn(*args) for k, (fn, *args) in jobs.items()}
+    else:
+        futures = {k: executor.submit(fn, *args) for k, (fn, *args) in jobs.items()}
+        out = {k: fut.result() for k, fut in futures.items()}
     return {k: v for k, v in out.items() if v is not None}

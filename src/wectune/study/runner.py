@@ -432,10 +432,48 @@ def _run_task(task: RecordTask) -> TaskOutcome:
     return TaskOutcome(task, result, None, False, time.perf_counter() - start)
 
 
+def make_pool(jobs: int, cfg: StudyConfig, db, rss, *, use_cache: bool = True):
+    """A process pool whose workers hold the configuration, database and state-space.
+
+    Workers are forked (POSIX) so they inherit the imported modules and the compiled kernels
+    instead of importing and loading them again, which costs more than a default study's
+    records; all workers are started here, before any other thread of this process runs.
+    """
+    init_args = (cfg, db, rss, db.content_hash(), code_hash(), use_cache)
+    method = "fork" if "fork" in _start_methods() else "spawn"
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=get_context(method),
+                               initializer=_worker_init, initargs=init_args)
+    pool.submit(_noop).result()  # launch the workers now
+    return pool
+
+
+def _start_methods() -> list[str]:
+    import multiprocessing
+
+    return multiprocessing.get_all_start_methods()
+
+
+def _noop() -> None:
+    return None
+
+
+def stop_pool(pool, *, abort: bool = False) -> None:
+    """Shut a pool down; ``abort`` also terminates workers still running (Ctrl-C, crash)."""
+    if pool is None:
+        return
+    if abort:
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.terminate()
+    else:
+        pool.shutdown(wait=True)
+
+
 def run_records(tasks: list[RecordTask], cfg: StudyConfig, db, rss, *, jobs: int = 1,
                 use_cache: bool = True,
-                on_done: Callable[[TaskOutcome], None] | None = None) -> list[TaskOutcome]:
-    """Run records, in processes when ``jobs`` > 1, in the order of ``tasks``.
+                on_done: Callable[[TaskOutcome], None] | None = None,
+                pool=None) -> list[TaskOutcome]:
+    """Run records, in worker processes when ``jobs`` > 1 (or a ``pool`` is given).
 
     Parameters
     ----------
@@ -448,15 +486,16 @@ def run_records(tasks: list[RecordTask], cfg: StudyConfig, db, rss, *, jobs: int
         Read and write the per-record cache (:func:`cache_dir`).
     on_done : callable, optional
         Called with each outcome as it finishes (progress reporting).
+    pool : ProcessPoolExecutor, optional
+        A pool from :func:`make_pool` to use (and leave running).
 
     Returns
     -------
     list of TaskOutcome
         One per task, in task order; a record that cannot be loaded or run carries its error.
     """
-    init_args = (cfg, db, rss, db.content_hash(), code_hash(), use_cache)
-    if jobs <= 1 or len(tasks) <= 1:
-        _worker_init_inline(*init_args)
+    if pool is None and (jobs <= 1 or len(tasks) <= 1):
+        _worker_init_inline(cfg, db, rss, db.content_hash(), code_hash(), use_cache)
         outcomes = []
         for t in tasks:
             outcome = _run_task(t)
@@ -464,9 +503,9 @@ def run_records(tasks: list[RecordTask], cfg: StudyConfig, db, rss, *, jobs: int
             if on_done:
                 on_done(outcome)
         return outcomes
-    ctx = get_context("spawn")  # no fork of a process that may hold threads (numba, BLAS)
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=ctx,
-                               initializer=_worker_init, initargs=init_args)
+    own = pool is None
+    if own:
+        pool = make_pool(min(jobs, len(tasks)), cfg, db, rss, use_cache=use_cache)
     done: dict[RecordTask, TaskOutcome] = {}
     try:
         futures = {pool.submit(_run_task, t): t for t in tasks}
@@ -479,11 +518,10 @@ def run_records(tasks: list[RecordTask], cfg: StudyConfig, db, rss, *, jobs: int
                 if on_done:
                     on_done(outcome)
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        for proc in list(getattr(pool, "_processes", {}).values()):
-            proc.terminate()
+        stop_pool(pool, abort=True)
         raise
-    pool.shutdown(wait=True)
+    if own:
+        stop_pool(pool)
     return [done[t] for t in tasks]
 
 

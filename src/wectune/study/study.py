@@ -8,8 +8,8 @@
       tables/table1_sea_states.csv, table2_frequencies.csv, metrics.csv
       figures/fig01_wave_spectra.png ... fig10_cumulative_energy.png
       provenance.json         version, database hash, record hashes, configuration, date
-      study.toml              the configuration as run (resolved, JSON inside TOML comments
-                              is not used: this is the source text when there is one)
+      study.toml              the configuration file as given (the resolved configuration,
+                              with --records applied, is in provenance.json)
       summary.json            the --json summary
 
 The folder appears complete or not at all (:mod:`wectune.study.outputs`).
@@ -28,7 +28,8 @@ from wectune.errors import ConfigError, DataError
 from wectune.io import write_text_atomic
 from wectune.study import outputs as run_folders
 from wectune.study.config import SHIPPED_DATABASE, StudyConfig, config_to_json
-from wectune.study.runner import RecordTask, TaskOutcome, default_label, run_records
+from wectune.study.runner import (RecordTask, TaskOutcome, default_label, make_pool,
+                                  run_records, stop_pool)
 
 
 @dataclass
@@ -230,13 +231,21 @@ def run_study(cfg: StudyConfig, out: str | os.PathLike, *, jobs: int | None = No
     db = load_database(None if cfg.database == SHIPPED_DATABASE else cfg.database)
     rss = radiation_state_space(db, rel_tol=cfg.radiation_rel_tol)
 
+    import wectune.study.figures  # noqa: F401  (imported before the workers fork)
+
     run = run_folders.plan_run_folder(out, overwrite=overwrite)
+    pool = None
     try:
-        outcomes = _run_with_progress(tasks, cfg, db, rss, jobs, use_cache, progress)
+        if jobs > 1:
+            pool = make_pool(jobs, cfg, db, rss, use_cache=use_cache)
+        outcomes = _run_with_progress(tasks, cfg, db, rss, jobs, use_cache, progress, pool)
         result = _write_outputs(cfg, db, rss, outcomes, run.staging, jobs, start, started,
-                                config_text)
+                                config_text, pool)
+        stop_pool(pool)
+        pool = None
         final = run_folders.commit_run_folder(run)
     except BaseException:
+        stop_pool(pool, abort=True)
         run_folders.abandon_run_folder(run)
         raise
     result.paths = {k: _rebase(v, run.staging, final) for k, v in result.paths.items()}
@@ -251,7 +260,7 @@ def _rebase(value, old: Path, new: Path):
     return str(new / Path(value).relative_to(old))
 
 
-def _run_with_progress(tasks, cfg, db, rss, jobs, use_cache, show) -> list[TaskOutcome]:
+def _run_with_progress(tasks, cfg, db, rss, jobs, use_cache, show, pool) -> list[TaskOutcome]:
     from rich.console import Console
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                TimeElapsedColumn)
@@ -267,11 +276,12 @@ def _run_with_progress(tasks, cfg, db, rss, jobs, use_cache, show) -> list[TaskO
         def done(outcome: TaskOutcome) -> None:
             bar.advance(task_id)
 
-        return run_records(tasks, cfg, db, rss, jobs=jobs, use_cache=use_cache, on_done=done)
+        return run_records(tasks, cfg, db, rss, jobs=jobs, use_cache=use_cache, on_done=done,
+                           pool=pool)
 
 
 def _write_outputs(cfg, db, rss, outcomes, folder: Path, jobs, start, started,
-                   config_text) -> StudyOutput:
+                   config_text, pool=None) -> StudyOutput:
     from wectune.study.claims import evaluate_claims
     from wectune.study.figures import make_figures
     from wectune.study.report import write_report
@@ -294,7 +304,7 @@ def _write_outputs(cfg, db, rss, outcomes, folder: Path, jobs, start, started,
         details = {o.task.label: o.result.detail for o in ok if o.result.detail is not None}
         figures = make_figures(ds, {}, details, folder / "figures",
                                two_wave=cfg.outputs.two_wave,
-                               window_s=cfg.outputs.timeseries_window_s)
+                               window_s=cfg.outputs.timeseries_window_s, executor=pool)
         paths["figures"] = figures
     if cfg.outputs.tables:
         paths["tables"] = write_tables(ds, folder / "tables")
