@@ -98,3 +98,18 @@ def test_tracking_estimator_runs_on_the_force(regular_record, capsys):
     assert payload["estimator"] == "ekf" and payload["status"] == "ok"
     # On a regular wave the EKF settles on its frequency (mean within 5 %, start-up included).
     assert payload["omega_hat_mean_rad_s"] == pytest.approx(2 * np.pi / 8, rel=0.05)
+
+
+def test_end_to_end_on_a_builtin_regular_wave(capsys):
+    """Through the real sea-record stage: regular wave H = 2 m, T = 8 s, RC at ωp."""
+    code = main(["simulate", "regular:H=2,T=8", "--estimator", "const:wp",
+                 "--controller", "reactive", "--fmax", "none", "--json"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    p = json.loads(captured.out)
+    assert p["status"] == "ok" and p["n_clamped"] == 0
+    assert p["omega_const_rad_s"] == pytest.approx(2 * np.pi / 8, rel=0.01)
+    assert p["cwr"] == pytest.approx(p["mean_power_W"] / (10.0 * p["wave_power_W_per_m"]),
+                                     rel=1e-9)
+    # Elapsed is the simulation alone (model set-up reported apart): well under a second.
+    assert p["elapsed_s"] < 0.5 and "model_setup_s" in p

@@ -195,7 +195,9 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
         energy_stored_change_J, energy_balance_rel_error, n_clamped, n_nonfinite,
         n_saturated_damping, n_saturated_spring, status ("ok" / "diverged"),
         diverged_at_s, duration_s, dt_s, n_steps, controller, fmax_N, elapsed_s (wall time of
-        this call, the compiled kernel already loaded). A diverged run has NaN energy metrics.
+        this call, excluding the one-time kernel load and model set-up), model_setup_s (the
+        radiation fit and discretisation when not cached). A diverged run has NaN energy
+        metrics.
 
     Raises
     ------
@@ -234,8 +236,12 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
     sp = _on_grid(schedule.stiffness_N_per_m, idx_est, idx_in, t_est.size, t_in.size,
                   "PTO stiffness")
 
+    # Building the model (radiation fit, matrix exponential) is one-time, cached work like
+    # loading the database: it is reported apart and kept out of elapsed_s.
+    setup_start = time.perf_counter()
     rss = state_space_for(db, rss)
     sysd = discrete_system(db, rss, dt)
+    setup_s = time.perf_counter() - setup_start
     n_t = fe_sim.size
     ts = np.zeros((6, n_t if timeseries else 0))
     status, n_done, acc, state = _kernel.run(sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, fe_sim,
@@ -245,7 +251,8 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
     series = None
     if timeseries:
         series = _timeseries(ts, t_sim, fe_sim, bp, sp, omega_sim, n_done)
-    metrics["elapsed_s"] = time.perf_counter() - start
+    metrics["model_setup_s"] = setup_s
+    metrics["elapsed_s"] = time.perf_counter() - start - setup_s
     return SimulationResult(metrics, series)
 
 
