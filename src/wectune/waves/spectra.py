@@ -1,0 +1,228 @@
+"""One-sided wave spectra and the sea-state statistics of DESIGN §2.
+
+Spectrum estimate (defaults, all configurable through :class:`WelchSettings`):
+
+* ``scipy.signal.welch``, Hann window, 50 % overlap, constant detrend, density scaling;
+* segment length: the power of two nearest to ``segment_s`` = 400 s of samples (512 samples
+  at 1.28 Hz, Δω = 2π·fs/512 = 0.0157 rad/s; 1024 at 2.5 Hz), never longer than the record;
+* converted to angular frequency: S(ω) = S(f)/(2π) in m²·s/rad on ω = 2πf;
+* moments mₙ = ∫ ωⁿ S(ω) dω by the rectangle rule on the Welch grid over the band
+  (``omega_min``, ``omega_max``] (default: every bin above 0 up to the Nyquist frequency);
+* ωp: the bin of maximum S refined by a parabola through it and its two neighbours (the
+  Welch grid alone would quantise ωp by Δω, which is 3 % of 0.52 rad/s with 256-sample
+  segments).
+
+Statistics: Hs = 4√m0, ωe = m0/m₋₁ (energy frequency), ω1 = m1/m0 (mean centroid frequency),
+wave power per metre of crest in deep water Pζ = ρg²m₋₁/2.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import scipy.signal
+import xarray as xr
+
+from wectune.constants import GRAVITY_M_S2, RHO_SEAWATER_KG_M3
+from wectune.errors import DataError, ParameterError
+from wectune.waves.record import SeaRecord
+
+
+@dataclasses.dataclass(frozen=True)
+class WelchSettings:
+    """Settings of the Welch spectrum estimate.
+
+    Attributes
+    ----------
+    segment_s : float
+        Target segment duration, s; the segment length is the power of two nearest to
+        ``segment_s·fs`` samples (capped at the record length). Ignored if ``nperseg`` given.
+    nperseg : int or None
+        Explicit segment length in samples.
+    overlap : float
+        Fraction of overlap between segments, in [0, 1).
+    window : str
+        Window name understood by scipy.signal.get_window.
+    omega_min, omega_max : float
+        Band of the moments, rad/s (exclusive lower limit, inclusive upper; ``None`` upper
+        limit means the Nyquist frequency).
+    """
+
+    segment_s: float = 400.0
+    nperseg: int | None = None
+    overlap: float = 0.5
+    window: str = "hann"
+    omega_min: float = 0.0
+    omega_max: float | None = None
+
+    def segment_length(self, fs_hz: float, n_samples: int) -> int:
+        """Segment length in samples for a record of ``n_samples`` at ``fs_hz``."""
+        if self.nperseg is not None:
+            n = int(self.nperseg)
+        else:
+            if not self.segment_s > 0:
+                raise ParameterError(f"Welch segment_s must be > 0 s, got {self.segment_s}")
+            n = int(2 ** round(np.log2(self.segment_s * fs_hz)))
+        if n < 8:
+            raise ParameterError(f"Welch segment of {n} samples is too short (need >= 8)")
+        return min(n, n_samples)
+
+
+DEFAULT_WELCH = WelchSettings()
+
+
+def welch_spectrum(x: np.ndarray, fs_hz: float, settings: WelchSettings = DEFAULT_WELCH
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided spectral density of ``x`` on angular frequency.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Uniformly sampled signal (unit u).
+    fs_hz : float
+        Sampling rate, Hz.
+    settings : WelchSettings
+
+    Returns
+    -------
+    omega_rad_s : numpy.ndarray
+        Frequencies 0 … π·fs, rad/s.
+    density : numpy.ndarray
+        S(ω), u²·s/rad, such that ∫ S dω over (0, π fs] ≈ variance of x.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if not 0.0 <= settings.overlap < 1.0:
+        raise ParameterError(f"Welch overlap must be in [0, 1), got {settings.overlap}")
+    nperseg = settings.segment_length(fs_hz, x.size)
+    noverlap = int(round(settings.overlap * nperseg))
+    f_hz, s_f = scipy.signal.welch(x, fs=fs_hz, window=settings.window, nperseg=nperseg,
+                                   noverlap=noverlap, detrend="constant",
+                                   scaling="density", return_onesided=True)
+    return 2.0 * np.pi * f_hz, s_f / (2.0 * np.pi)
+
+
+def _band_mask(omega: np.ndarray, settings: WelchSettings) -> np.ndarray:
+    hi = np.inf if settings.omega_max is None else settings.omega_max
+    return (omega > max(settings.omega_min, 0.0)) & (omega <= hi)
+
+
+def spectral_moment(omega_rad_s: np.ndarray, density: np.ndarray, n: float) -> float:
+    """mₙ = Σ ωⁿ S(ω) Δω over the given (uniform, positive) grid.
+
+    Parameters
+    ----------
+    omega_rad_s : numpy.ndarray
+        Uniform grid, rad/s, all > 0.
+    density : numpy.ndarray
+        S(ω) on the grid, u²·s/rad.
+    n : float
+        Order of the moment.
+    """
+    if omega_rad_s.size < 2:
+        raise DataError("spectrum has fewer than 2 frequencies in the band")
+    d_omega = omega_rad_s[1] - omega_rad_s[0]
+    return float(np.sum(omega_rad_s ** n * density) * d_omega)
+
+
+def peak_frequency(omega_rad_s: np.ndarray, density: np.ndarray) -> float:
+    """Frequency of the spectral maximum refined by a parabola through the top three bins, rad/s."""
+    k = int(np.argmax(density))
+    if k == 0 or k == density.size - 1:
+        return float(omega_rad_s[k])
+    y0, y1, y2 = density[k - 1], density[k], density[k + 1]
+    denom = y0 - 2.0 * y1 + y2
+    if denom >= 0.0:  # flat top: no curvature to refine with
+        return float(omega_rad_s[k])
+    shift = 0.5 * (y0 - y2) / denom  # in bins, within [-0.5, 0.5] for a true maximum
+    return float(omega_rad_s[k] + shift * (omega_rad_s[1] - omega_rad_s[0]))
+
+
+def statistics_from_density(omega_rad_s: np.ndarray, density: np.ndarray,
+                            settings: WelchSettings = DEFAULT_WELCH,
+                            rho_kg_m3: float = RHO_SEAWATER_KG_M3,
+                            g_m_s2: float = GRAVITY_M_S2) -> dict:
+    """Hs, ωp, ωe, ω1, wave power of a one-sided spectrum S(ω) (m²·s/rad).
+
+    Returns
+    -------
+    dict
+        ``Hs_m``, ``omega_p``, ``omega_e``, ``omega_1`` (rad/s), ``wave_power_W_per_m``
+        (deep water), ``m0_m2``, ``m_minus1``, ``m1``.
+    """
+    mask = _band_mask(omega_rad_s, settings)
+    w, s = omega_rad_s[mask], density[mask]
+    m0 = spectral_moment(w, s, 0)
+    if not m0 > 0.0:
+        raise DataError("spectrum has no energy in the band (m0 = 0): a constant record?")
+    m_1 = spectral_moment(w, s, -1)
+    m1 = spectral_moment(w, s, 1)
+    return {
+        "Hs_m": 4.0 * np.sqrt(m0),
+        "omega_p": peak_frequency(w, s),
+        "omega_e": m0 / m_1,
+        "omega_1": m1 / m0,
+        "wave_power_W_per_m": 0.5 * rho_kg_m3 * g_m_s2 ** 2 * m_1,
+        "m0_m2": m0,
+        "m_minus1": m_1,
+        "m1": m1,
+    }
+
+
+def force_density(omega_rad_s: np.ndarray, wave_density: np.ndarray, db) -> np.ndarray:
+    """Excitation-force spectrum |He(ω)|² S(ω), N²·s/rad (He → 0 above the database grid)."""
+    he = np.asarray(db.excitation_N_per_m(omega_rad_s))
+    return np.abs(he) ** 2 * wave_density
+
+
+def spectrum(rec: SeaRecord, db=None, settings: WelchSettings = DEFAULT_WELCH) -> xr.Dataset:
+    """One-sided Welch spectrum of a record as an xarray Dataset.
+
+    Parameters
+    ----------
+    rec : SeaRecord
+    db : HydroDatabase, optional
+        When given, the excitation-force spectrum |He|²S is added as ``force_density``.
+    settings : WelchSettings
+
+    Returns
+    -------
+    xarray.Dataset
+        Coordinate ``omega`` (rad/s); ``wave_density`` (m²·s/rad); optionally
+        ``force_density`` (N²·s/rad). Attributes: the Welch settings, source, fs.
+    """
+    omega, s = welch_spectrum(rec.elevation_m, rec.fs_hz, settings)
+    nperseg = settings.segment_length(rec.fs_hz, rec.n_samples)
+    ds = xr.Dataset(
+        {"wave_density": ("omega", s, {"units": "m^2 s/rad",
+                                       "long_name": "one-sided wave elevation spectrum"})},
+        coords={"omega": ("omega", omega, {"units": "rad/s", "long_name": "angular frequency"})},
+        attrs={"source": rec.source, "fs_hz": rec.fs_hz, "method": "welch",
+               "window": settings.window, "nperseg": nperseg,
+               "noverlap": int(round(settings.overlap * nperseg)), "detrend": "constant",
+               "one_sided": 1},
+    )
+    if db is not None:
+        ds["force_density"] = ("omega", force_density(omega, s, db),
+                               {"units": "N^2 s/rad",
+                                "long_name": "one-sided excitation force spectrum"})
+    return ds
+
+
+def sea_state_statistics(rec: SeaRecord, db=None, settings: WelchSettings = DEFAULT_WELCH
+                         ) -> dict:
+    """Spectral statistics of a record (DESIGN §2), and of its excitation force if ``db``.
+
+    Returns
+    -------
+    dict
+        ``Hs_m``, ``omega_p``, ``omega_e``, ``omega_1`` (rad/s), ``wave_power_W_per_m``; with a
+        database also ``force_omega_e`` and ``force_omega_1`` (rad/s) of |He|²S.
+    """
+    omega, s = welch_spectrum(rec.elevation_m, rec.fs_hz, settings)
+    wave = statistics_from_density(omega, s, settings)
+    out = {k: wave[k] for k in ("Hs_m", "omega_p", "omega_e", "omega_1", "wave_power_W_per_m")}
+    if db is not None:
+        fs = statistics_from_density(omega, force_density(omega, s, db), settings)
+        out["force_omega_e"] = fs["omega_e"]
+        out["force_omega_1"] = fs["omega_1"]
+    return out
