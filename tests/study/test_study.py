@@ -106,6 +106,8 @@ def test_claims_section_comes_from_the_numbers(reduced):
 def test_run_record_is_deterministic_and_picklable():
     import pickle
 
+    from wectune.study.results import TIMING_METRICS
+
     from wectune.hydro import load_database, radiation_state_space
     from wectune.study.runner import run_record
     from wectune.waves import load_record
@@ -117,7 +119,9 @@ def test_run_record_is_deterministic_and_picklable():
     rec = load_record("builtin:S3")
     a = run_record(rec, cfg, db, rss)
     b = pickle.loads(pickle.dumps(run_record(*pickle.loads(pickle.dumps((rec, cfg, db, rss))))))
-    assert a.dataset.drop_vars("elapsed_s").identical(b.dataset.drop_vars("elapsed_s"))
+    timings = [v for v in TIMING_METRICS if v in a.dataset]
+    assert timings, "the simulator's timings should be carried with the metrics"
+    assert a.dataset.drop_vars(timings).identical(b.dataset.drop_vars(timings))
     assert a.dataset.attrs["record_hash"] == rec.content_hash()
 
 

@@ -27,6 +27,7 @@ import pytest
 import zarr
 
 from wectune.study.config import default_config
+from wectune.study.results import TIMING_METRICS
 from wectune.study.runner import RecordTask, run_records
 from wectune.study.study import resolve_records, unique_labels
 from wectune.study.sweep import open_sweep, run_sweep, summarize_store
@@ -34,7 +35,7 @@ from wectune.study.sweep import open_sweep, run_sweep, summarize_store
 PYTHON = sys.executable
 DASK = str(Path(sys.executable).with_name("dask"))
 #: Metrics that measure the machine, not the physics (excluded from equality checks).
-TIMING_VARS = {"elapsed_s"}
+TIMING_VARS = set(TIMING_METRICS)
 #: Records of the interruption and worker-loss tests (the sweep must outlast a kill).
 N_SUBSET = 24
 

@@ -45,8 +45,14 @@ ESTIMATE_STATS = ("omega_hat_mean", "omega_hat_p05", "omega_hat_p95")
 KEY_METRICS = ("cwr", "energy_absorbed_J", "mean_power_W", "p2a", "max_force_N",
                "max_excursion_m", "reactive_ratio")
 
-_SUFFIX_UNITS = (("_W_per_m", "W/m"), ("_J", "J"), ("_W", "W"), ("_N", "N"), ("_m", "m"),
-                 ("_s", "s"), ("_rad_s", "rad/s"), ("_Hz", "Hz"))
+#: Wall-clock timings the simulator reports with its metrics: they vary from run to run, so
+#: comparisons of results (determinism, resumed sweeps) leave them out.
+TIMING_METRICS = ("elapsed_s", "model_setup_s")
+
+# Longest suffix first: "_rad_s" must win over "_s", "_W_per_m" over "_m".
+_SUFFIX_UNITS = (("_W_per_m", "W/m"), ("_N_s_per_m", "N s/m"), ("_N_per_m", "N/m"),
+                 ("_rad_s", "rad/s"), ("_J", "J"), ("_W", "W"), ("_N", "N"), ("_m", "m"),
+                 ("_s", "s"), ("_Hz", "Hz"))
 
 
 def metric_units(name: str) -> str:
