@@ -84,11 +84,31 @@ def resample(x: np.ndarray, fs_hz: float, dt_s: float) -> np.ndarray:
     return _resample_periodic(x, fs_hz, dt_s)
 
 
+def excitation_on_fft_grid(db, omega_rad_s: np.ndarray) -> np.ndarray:
+    """He(ω) on a full FFT grid, N/m.
+
+    An FFT grid runs from 0 to the Nyquist frequency, beyond any BEM grid at both ends by
+    construction; the database's documented behaviour there (He held at its lowest-frequency
+    value below, 0 above) is what the excitation force needs, so its out-of-grid warning is
+    not repeated for every record.
+    """
+    import warnings
+
+    with warnings.catch_warnings():
+        try:
+            from wectune.hydro import OutOfGridWarning
+        except ImportError:  # a database object from elsewhere: nothing to silence
+            OutOfGridWarning = None
+        if OutOfGridWarning is not None:
+            warnings.simplefilter("ignore", OutOfGridWarning)
+        return np.asarray(db.excitation_N_per_m(omega_rad_s), dtype=complex)
+
+
 def excitation_force_array(elevation_m: np.ndarray, fs_hz: float, db) -> np.ndarray:
     """fe(t) in N from ζ(t) in m through the FFT (circular, non-causal)."""
     n = elevation_m.size
     omega = 2.0 * np.pi * np.fft.rfftfreq(n, d=1.0 / fs_hz)
-    he = np.asarray(db.excitation_N_per_m(omega), dtype=complex)
+    he = np.asarray(excitation_on_fft_grid(db, omega), dtype=complex)
     return np.fft.irfft(np.fft.rfft(elevation_m) * he, n)
 
 

@@ -8,6 +8,12 @@ Spectrum estimate (defaults, all configurable through :class:`WelchSettings`):
 * converted to angular frequency: S(ω) = S(f)/(2π) in m²·s/rad on ω = 2πf;
 * moments mₙ = ∫ ωⁿ S(ω) dω by the rectangle rule on the Welch grid over the band
   (``omega_min``, ``omega_max``] (default: every bin above 0 up to the Nyquist frequency);
+* variance-preserving: the density is scaled so that its integral over (0, π fs] equals the
+  variance of the (mean-removed) record. A Hann-windowed Welch estimate under-weights the first
+  and last half segment, which on a 30-min swell record moves m0 by up to ±4 % from the
+  record's variance; the scaling keeps the spectral shape (so ωp, ωe, ω1 are unchanged) and
+  makes Hs = 4√m0 the record's own 4σ over the full band. Set ``preserve_variance=False``
+  for the plain Welch level;
 * ωp: the bin of maximum S refined by a parabola through it and its two neighbours (the
   Welch grid alone would quantise ωp by Δω, which is 3 % of 0.52 rad/s with 256-sample
   segments).
@@ -26,6 +32,7 @@ import xarray as xr
 from wectune.constants import GRAVITY_M_S2, RHO_SEAWATER_KG_M3
 from wectune.errors import DataError, ParameterError
 from wectune.waves.record import SeaRecord
+from wectune.waves.force import excitation_on_fft_grid
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,6 +50,8 @@ class WelchSettings:
         Fraction of overlap between segments, in [0, 1).
     window : str
         Window name understood by scipy.signal.get_window.
+    preserve_variance : bool
+        Scale the density so that its integral equals the record's variance.
     omega_min, omega_max : float
         Band of the moments, rad/s (exclusive lower limit, inclusive upper; ``None`` upper
         limit means the Nyquist frequency).
@@ -54,6 +63,7 @@ class WelchSettings:
     window: str = "hann"
     omega_min: float = 0.0
     omega_max: float | None = None
+    preserve_variance: bool = True
 
     def segment_length(self, fs_hz: float, n_samples: int) -> int:
         """Segment length in samples for a record of ``n_samples`` at ``fs_hz``."""
@@ -98,7 +108,13 @@ def welch_spectrum(x: np.ndarray, fs_hz: float, settings: WelchSettings = DEFAUL
     f_hz, s_f = scipy.signal.welch(x, fs=fs_hz, window=settings.window, nperseg=nperseg,
                                    noverlap=noverlap, detrend="constant",
                                    scaling="density", return_onesided=True)
-    return 2.0 * np.pi * f_hz, s_f / (2.0 * np.pi)
+    omega = 2.0 * np.pi * f_hz
+    density = s_f / (2.0 * np.pi)
+    if settings.preserve_variance:
+        total = float(np.sum(density[1:]) * (omega[1] - omega[0]))
+        if total > 0.0:
+            density = density * (float(np.var(x)) / total)
+    return omega, density
 
 
 def _band_mask(omega: np.ndarray, settings: WelchSettings) -> np.ndarray:
@@ -170,7 +186,7 @@ def statistics_from_density(omega_rad_s: np.ndarray, density: np.ndarray,
 
 def force_density(omega_rad_s: np.ndarray, wave_density: np.ndarray, db) -> np.ndarray:
     """Excitation-force spectrum |He(ω)|² S(ω), N²·s/rad (He → 0 above the database grid)."""
-    he = np.asarray(db.excitation_N_per_m(omega_rad_s))
+    he = np.asarray(excitation_on_fft_grid(db, omega_rad_s), dtype=complex)
     return np.abs(he) ** 2 * wave_density
 
 

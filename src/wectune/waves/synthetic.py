@@ -8,6 +8,8 @@ The series is the inverse real FFT of those components, i.e. exactly periodic ov
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from wectune.errors import ParameterError
@@ -57,6 +59,7 @@ def jonswap_shape(omega_rad_s, omega_p_rad_s: float, gamma: float) -> np.ndarray
     return out
 
 
+@functools.lru_cache(maxsize=256)
 def _jonswap_norm(omega_p_rad_s: float, gamma: float) -> float:
     """∫₀^∞ of the JONSWAP shape (fine trapezoid; the integrand vanishes at both ends)."""
     w = np.linspace(0.05 * omega_p_rad_s, 40.0 * omega_p_rad_s, 400001)
