@@ -77,7 +77,7 @@ def detect_spikes(z: np.ndarray, valid: np.ndarray, sigma: float) -> np.ndarray:
     s = _robust_sigma(v)
     if not s > 0:
         return out
-    pad = np.pad(v, 2, mode="edge")
+    pad = np.pad(v, 2, mode="reflect")  # "edge" would hide a spike in the last sample
     windows = np.lib.stride_tricks.sliding_window_view(pad, 5)
     local = np.median(windows, axis=1)
     spike = (np.abs(v - local) > sigma * s) & (np.abs(v - np.median(v)) > sigma * s)

@@ -179,10 +179,7 @@ def _grid_from_times(t_s: np.ndarray, z: np.ndarray, fs_hz: float, path: Path, l
     out = np.full(int(idx[-1]) + 1, np.nan)
     out[idx] = z
     missing = np.ones(out.size, dtype=bool)
-    missing[idx] = False
-    for a, b in runs(missing):
-        log.add("missing_samples", a * dt, b * dt, b - a, "marked invalid",
-                f"{b - a} time step(s) absent from the time stamps")
+    missing[idx] = False  # logged run by run by quality control, as kind "missing_samples"
     return out, missing
 
 
@@ -369,6 +366,9 @@ def read_text_table(path: Path, text: str, fs: float | None = None, units: str |
             raise DataError(f"{path}: header only, no data lines")
     values, _ = _parse_numeric(rows, path, delimiter)
     n_cols = values.shape[1]
+    if header is not None and len(header) != n_cols:
+        raise DataError(f"{path}: header line has {len(header)} column(s) but the data rows "
+                        f"have {n_cols}")
     log = QualityLog()
     # which column is time, which is elevation
     names = [h.lower() for h in header] if header else None

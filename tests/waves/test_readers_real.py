@@ -1,0 +1,138 @@
+"""Readers and quality control on the real buoy records in ../shared/data/real-waves."""
+import shutil
+
+import netCDF4
+import numpy as np
+import pytest
+
+from wectune.errors import DataError
+from wectune.waves import load_record, sea_state_statistics, welch_spectrum
+from wectune.waves.qc import DEFAULT_QC, detect_spikes
+from wectune.waves.readers import list_records, read_series
+
+
+def _summary(path, cols):
+    out = []
+    for line in path.read_text().splitlines():
+        cells = line.split(",")
+        t = np.datetime64(cells[0].rstrip("Z"), "s")
+        out.append((t, [float(cells[c].rstrip("%")) for c in cols]))
+    return out
+
+
+def _nearest(table, t, max_s):
+    best = min(table, key=lambda row: abs((row[0] - t) / np.timedelta64(1, "s")))
+    assert abs((best[0] - t) / np.timedelta64(1, "s")) <= max_s
+    return best[1]
+
+
+@pytest.fixture(scope="module")
+def hebrides(hebrides_dir):
+    files = sorted(hebrides_dir.glob("*.raw"))
+    assert len(files) == 48
+    his = _summary(next(hebrides_dir.glob("*.his")), [4, 5])       # Tz (s), Hm0 (cm)
+    hiw = _summary(next(hebrides_dir.glob("*.hiw")), [6])          # H1/3 (cm)
+    rows = []
+    for f in files:
+        rec = load_record(str(f))
+        st = sea_state_statistics(rec)
+        omega, s = welch_spectrum(rec.elevation_m, rec.fs_hz)
+        d = omega[1] - omega[0]
+        tm02 = 2 * np.pi * np.sqrt(np.sum(s[1:]) / np.sum(s[1:] * omega[1:] ** 2))
+        tz, hm0_cm = _nearest(his, rec.start_time.astype("datetime64[s]") + np.timedelta64(18, "m"), 120)
+        (h13_cm,) = _nearest(hiw, rec.start_time.astype("datetime64[s]"), 120)
+        rows.append(dict(rec=rec, hs=st["Hs_m"], std4=4 * np.std(rec.elevation_m), tm02=tm02,
+                         his_hm0=hm0_cm / 100, his_tz=tz, hiw_h13=h13_cm / 100))
+        assert d > 0
+    return rows
+
+
+def test_hebrides_hs_within_2_percent_of_4_std(hebrides):
+    for r in hebrides:
+        assert r["hs"] == pytest.approx(r["std4"], rel=0.02), r["rec"].source
+        assert 2.5 < r["hs"] < 4.0
+
+
+def test_hebrides_agrees_with_buoy_summaries(hebrides):
+    """The buoy's on-board .his Hm0/Tz come from its own processing window (not the raw file's
+    exact 30 min, and a different spectral estimate), so single records scatter; the day
+    means agree closely. Tolerances: each record within 12 % (Hm0) / 12 % (Tz), day mean
+    within 2 %; zero-crossing H1/3 (.hiw) is 0.90–0.98 of Hs for a Rayleigh-like sea."""
+    hs = np.array([r["hs"] for r in hebrides])
+    hm0 = np.array([r["his_hm0"] for r in hebrides])
+    tm02 = np.array([r["tm02"] for r in hebrides])
+    tz = np.array([r["his_tz"] for r in hebrides])
+    h13 = np.array([r["hiw_h13"] for r in hebrides])
+    assert np.all(np.abs(hs / hm0 - 1) < 0.12)
+    assert abs(np.mean(hs / hm0) - 1) < 0.02
+    assert np.all(np.abs(tm02 / tz - 1) < 0.12)
+    assert abs(np.mean(tm02 / tz) - 1) < 0.02
+    assert 0.90 < np.mean(h13 / hs) < 0.98
+
+
+def test_hebrides_flagged_sample_logged_and_filled(hebrides_dir):
+    rec = load_record(str(next(hebrides_dir.glob("*T16h00Z.raw"))))
+    assert rec.quality.n_of_kind("flagged") == 1
+    assert rec.quality.n_of_kind("gap") == 1
+    assert rec.quality.n_of_kind("missing_samples") == 1  # 2303 of 2304 rows
+
+
+CDIP_2020 = "cdip-067-san-nicolas/067.20201225_1200.20201225_1600.nc"
+
+
+def test_cdip_gaps_found_and_long_gap_refused(real_waves_dir):
+    path = real_waves_dir / CDIP_2020
+    rows = [r for r in list_records(path) if r["block"] is not None]
+    assert [r["usable"] for r in rows] == [True] * 4 + [False, False] + [True] * 2
+    assert "gap of 2134 invalid samples" in rows[4]["reason"]
+    with pytest.raises(DataError, match=r"block=4.*refused.*fill_value"):
+        load_record(f"{path}#block=4")
+    with pytest.raises(DataError, match="wectune records"):
+        load_record(str(path))  # the whole file has a 30-min gap
+    rec = load_record(f"{path}#block=0")
+    # CDIP's time of sample i is start + i/fs - FilterDelay (133.3 s)
+    assert str(rec.start_time).startswith("2020-12-25T11:57:46")
+    assert sea_state_statistics(rec)["Hs_m"] == pytest.approx(1.30, rel=0.04)  # CDIP waveHs
+
+
+def test_cdip_one_sample_gap_filled_and_logged(real_waves_dir, tmp_path):
+    path = tmp_path / "one_gap.nc"
+    shutil.copy(real_waves_dir / CDIP_2020, path)
+    with netCDF4.Dataset(path, "a") as ds:
+        ds["XYZ"]["FlagPrimary"][1000] = 9
+        ds["XYZ"]["z"][1000] = -999.99
+        original = ds["XYZ"]["z"][999:1002].astype(float)
+    rec = load_record(f"{path}#block=0")
+    gaps = rec.quality.of_kind("gap")
+    assert len(gaps) == 1 and gaps[0].n == 1 and "linear" in gaps[0].action
+    assert gaps[0].start_s == pytest.approx(1000 / 1.28)
+    assert rec.elevation_m[1000] == pytest.approx(0.5 * (original[0] + original[2]), abs=1e-6)
+
+
+def test_gullfaks_spikes_and_nan_gap(real_waves_dir):
+    path = real_waves_dir / "wafo-gullfaks-and-wat/gfaks89.dat"
+    raw = read_series(path)
+    found = np.flatnonzero(detect_spikes(raw.z_m, np.isfinite(raw.z_m), DEFAULT_QC.spike_sigma))
+    documented = [1199.6, 3599.6, 5999.6, 9599.2, 9599.6, 14399.6, 15599.6]
+    np.testing.assert_allclose(found / raw.fs_hz, documented, atol=1e-6)
+    rows = list_records(path)
+    nan_block = [r for r in rows if r["block"] == 6][0]  # 10800-12600 s holds the NaN gap
+    assert not nan_block["usable"]
+    assert "3000 invalid samples" in nan_block["reason"] or "non_finite" in nan_block["reason"]
+    assert "1200.0 s" in nan_block["reason"]
+    rec = load_record(f"{path}#block=0")
+    spk = rec.quality.of_kind("spike")
+    assert [e.start_s for e in spk] == pytest.approx([1199.6])
+    assert rec.elevation_m.max() < 10
+    assert rec.quality.of_kind("flat")
+
+
+def test_spotter_and_plain_csv(real_waves_dir):
+    rec = load_record(f"{real_waves_dir}/sofar-spotter-pnnl/spot30857c_0005_FLT.csv.gz#block=3")
+    assert rec.fs_hz == 2.5 and rec.n_samples == 4500
+    assert 0.6 < sea_state_statistics(rec)["Hs_m"] < 1.1
+    with pytest.raises(DataError, match="fs=1.28"):
+        load_record(f"{real_waves_dir}/cdip-raw-examples/station134.csv")
+    rec = load_record(f"{real_waves_dir}/cdip-raw-examples/station134.csv#fs=1.28")
+    assert sea_state_statistics(rec)["Hs_m"] == pytest.approx(1.20, rel=0.02)
+    assert rec.quality.of_kind("assumption")
