@@ -41,7 +41,8 @@ def test_force_resampled_grid():
     assert fe.sizes["time"] == 18000
     assert fe["time"].values[1] == pytest.approx(0.1)
     fe0 = excitation_force(rec, FakeDB())
-    np.testing.assert_allclose(fe.values[::int(round(rec.dt_s / 0.1 * 0 + 1))][:1], fe0.values[:1])
+    # band-limited interpolation passes through the original samples (t = 0 and t = 25 s)
+    np.testing.assert_allclose(fe.values[[0, 250]], fe0.values[[0, 32]], rtol=1e-9, atol=1e-6)
 
 
 def test_bad_specs():
