@@ -78,18 +78,16 @@ def _looks_like_record(path: Path) -> bool:
 
 
 def _file_blocks(path: Path, block_length_s: float) -> list[str]:
-    """Specs of the blocks of one file (``path#block=N``), from the waves stage's listing."""
-    from wectune import waves
+    """Specs of the blocks of one file (``path#block=N``), from the waves stage's listing.
 
-    lister = getattr(waves, "list_blocks", None) or getattr(waves, "list_records", None)
-    if lister is None:
-        return [str(path)]
-    listed = lister(str(path), block_length_s=block_length_s)
-    specs = []
-    for item in listed:
-        spec = getattr(item, "spec", item)
-        specs.append(str(spec))
-    return specs or [str(path)]
+    Blocks that quality control refuses are kept: loading them fails with the reason, and the
+    study reports them as skipped instead of leaving them out silently. A trailing piece
+    shorter than a block has no spec and is not a record.
+    """
+    from wectune.waves import list_records
+
+    return [row["spec"] for row in list_records(str(path), block_s=block_length_s)
+            if row.get("spec")]
 
 
 def resolve_records(cfg: StudyConfig) -> list[str]:
