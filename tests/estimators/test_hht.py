@@ -86,6 +86,6 @@ def test_hilbert_spectrum_of_a_tone():
     hs = hilbert_spectrum(y, 0.1, time_bin_s=10.0)
     assert hs.dims == ("time", "omega") and hs.attrs["imfs"].tolist() == [1]
     inner = hs.sel(time=slice(100.0, 1700.0))
-    peak = inner.omega.values[inner.mean("time").argmax().item()]
+    peak = inner.omega.values[int(np.argmax(inner.mean("time").values))]
     assert abs(peak - 1.0) < 0.5 * (hs.omega.values[1] - hs.omega.values[0]) + 1e-12
     np.testing.assert_allclose(inner.sum("omega").values, 3.0e5, rtol=0.01)

@@ -2,14 +2,15 @@
 
 Steps:
 
-1. EMD of the whole record with the ``emd`` library (cubic-spline envelopes through extrema
-   refined by parabolic interpolation, two extrema mirrored at each end, sift stopped by the SD
-   criterion, library defaults otherwise), capped at
-   N = ⌊log₂ Ns⌋ − 1 IMFs (a cap: the sift may stop earlier). ``emd`` is the default because it
-   is documented, maintained, and ~10× faster than PyEMD on a 30-minute record (13 ms against
-   0.23 s at 10 Hz); PyEMD (``library="pyemd"``) is kept for cross-checking — the tests compare
-   the two. Their stopping rules differ, so IMF counts differ on broadband seas; the dominant IMF
-   is what matters here.
+1. EMD of the whole record: the sift of the ``emd`` library (cubic-spline envelopes through
+   extrema refined by parabolic interpolation, two extrema mirrored at each end, sift stopped by
+   the SD criterion, library defaults otherwise), capped at N = ⌊log₂ Ns⌋ − 1 IMFs (a cap: the
+   sift may stop earlier). The default backend (``library="compiled"``,
+   :mod:`wectune.estimators._sift`) is that same sift compiled with numba: it gives emd's IMFs
+   to ~1e-13 (tested) at 20–50× less cost (benchmarks/README.md), which matters for year-long
+   sweeps. ``library="emd"`` runs emd 0.8.1 itself; PyEMD (``library="pyemd"``) is kept for
+   cross-checking — the tests compare them. PyEMD's stopping rules differ, so IMF counts differ
+   on broadband seas; the dominant IMF is what matters here.
 2. Dominant IMF c_d = argmax of IMF energy (the residue is not a candidate).
 3. Analytic signal by the FFT Hilbert transform. End effects: before the transform c_d is
    continued at both ends for ``pad_s`` seconds (default 60 s, several wave periods) by AR(8)
@@ -17,7 +18,9 @@ Steps:
    afterwards; the circular FFT then does not wrap the last wave onto the first, and a sinusoid
    is continued exactly (an even mirror about the end sample reverses the phase and leaves
    ~0.7 % frequency errors 30 s into the record at 1.28 Hz). An unstable AR fit falls back to
-   the mirror (counted: ``n_end_fallback``). The EMD's own end effects remain: the first and
+   the mirror (counted: ``n_end_fallback``). The AR fit is a compiled Householder least-squares
+   solve, not LAPACK's: on a busy machine OpenBLAS's thread pool made that one call cost
+   15–40 ms, more than the rest of the estimator. The EMD's own end effects remain: the first and
    last ``end_effect_s`` seconds (default 60 s) are less reliable; they are reported in the
    attributes, not removed.
 4. Phase φ = unwrap(atan2(H[c_d], c_d)) and ω = dφ/dt by second-order central differences.
@@ -39,10 +42,11 @@ import xarray as xr
 from scipy.signal import hilbert, lfilter, lfiltic
 
 from wectune.errors import DataError, ParameterError
+from wectune.estimators import _sift
 from wectune.estimators._common import (as_signal, check_optional_positive, check_positive,
                                         make_dataset)
 
-LIBRARIES = ("emd", "pyemd")
+LIBRARIES = ("compiled", "emd", "pyemd")
 _MIN_SAMPLES = 64
 _MIN_EXTREMA = 4  # the sift needs maxima and minima to build both envelopes
 
@@ -54,11 +58,12 @@ class HHTConfig:
     Parameters
     ----------
     library : str
-        EMD implementation: "emd" (default) or "pyemd".
+        EMD implementation: "compiled" (default; emd's sift compiled), "emd" or "pyemd".
     max_imfs : int, optional
         Upper bound on the number of IMFs; never above ⌊log₂ Ns⌋ − 1.
     parabolic_extrema : bool
-        Refine extrema by parabolic interpolation (``emd`` only; default True), see :func:`sift`.
+        Refine extrema by parabolic interpolation ("compiled" and "emd"; default True), see
+        :func:`sift`.
     pad_s : float
         Mirror padding at each end before the Hilbert transform (s). Default 60.
     end_effect_s : float
@@ -67,7 +72,7 @@ class HHTConfig:
         Clip band of the instantaneous frequency; default [0.1, 0.9 π/Ts].
     """
 
-    library: str = "emd"
+    library: str = "compiled"
     max_imfs: int | None = None
     parabolic_extrema: bool = True
     pad_s: float = 60.0
@@ -122,11 +127,12 @@ def _count_extrema(x: np.ndarray) -> int:
     return int(np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])))
 
 
-def sift(x: np.ndarray, max_imfs: int, library: str = "emd",
+def sift(x: np.ndarray, max_imfs: int, library: str = "compiled",
          parabolic_extrema: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """EMD of ``x``: return (imfs (n_imf, n), residue (n,)), highest frequency first.
 
-    With ``parabolic_extrema`` (``emd`` only) each extremum is moved to the vertex of the
+    ``library`` is "compiled" (:func:`wectune.estimators._sift.sift`, the same algorithm as
+    "emd"), "emd" or "pyemd". With ``parabolic_extrema`` ("compiled" and "emd") each extremum is moved to the vertex of the
     parabola through it and its neighbours before the envelopes are drawn; at 1.28 Hz a wave has
     only 6-10 samples and sample-located extrema modulate the envelopes (a 0.6 rad/s tone then
     comes out with 0.8 % IF ripple instead of 0.03 %).
@@ -134,11 +140,20 @@ def sift(x: np.ndarray, max_imfs: int, library: str = "emd",
     Raises
     ------
     DataError
-        If ``x`` has too few extrema to sift.
+        If ``x`` has too few extrema to sift, or the sift of an IMF does not converge.
     """
     n_ext = _count_extrema(x)
     if n_ext < _MIN_EXTREMA:
         raise DataError(f"hht: signal has {n_ext} extrema; EMD needs at least {_MIN_EXTREMA}")
+    if library == "compiled":
+        imfs, residual, status, _ = _sift.sift(x, max_imfs, parabolic_extrema)
+        if status == _sift.TOO_FEW_EXTREMA:
+            raise DataError("hht: signal has fewer than two strict maxima or minima (flat "
+                            "peaks do not count); EMD cannot sift it")
+        if status == _sift.NOT_CONVERGED:
+            raise DataError(f"hht: the sift of IMF {imfs.shape[0] + 1} did not converge in "
+                            f"{_sift.MAX_ITERS} iterations")
+        return imfs, residual
     if library == "emd":
         import emd
 
@@ -164,7 +179,7 @@ def sift(x: np.ndarray, max_imfs: int, library: str = "emd",
 def _ar_extend(c: np.ndarray, order: int, n: int) -> np.ndarray:
     """Continue ``c`` by ``n`` samples with a least-squares AR(order) linear predictor."""
     X = np.column_stack([c[order - 1 - i:c.size - 1 - i] for i in range(order)])
-    coef, *_ = np.linalg.lstsq(X, c[order:], rcond=None)
+    coef = _sift.ar_lstsq(X, c[order:])
     den = np.r_[1.0, -coef]
     zi = lfiltic([1.0], den, y=c[-order:][::-1])
     return lfilter([1.0], den, np.zeros(n), zi=zi)[0]
