@@ -63,8 +63,9 @@ def _ensure_compiled() -> None:
     if _COMPILED:
         return
     n = 3
-    _kernel.run(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(2), np.zeros(2),
-                np.zeros(2), 0.1, math.inf, 1.0, np.zeros((6, 0)))
+    # The force comes from a (read-only) PreparedForce: numba types read-only arrays apart.
+    _kernel.run(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n), _read_only(np.zeros(2)),
+                np.zeros(2), np.zeros(2), 0.1, math.inf, 1.0, np.zeros((6, 0)))
     _COMPILED = True
 
 
@@ -94,6 +95,109 @@ def _force_series(fe, dt_s: float) -> tuple[np.ndarray, float, float]:
         bad = int(np.count_nonzero(~np.isfinite(values)))
         raise ParameterError(f"excitation force: {bad} non-finite sample(s)")
     return values, dt_in, t0
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedForce:
+    """An excitation force already put on the simulation grid, for many :func:`simulate` calls.
+
+    Made by :func:`prepare_force`. Validating the force, choosing the step and the
+    band-limited upsampling depend only on the force and the requested step, not on the PTO,
+    so a study that simulates one record under many estimators, controllers and limits does
+    them once. The arrays are read-only: a prepared force cannot change under its users.
+
+    Attributes
+    ----------
+    values_N : ndarray
+        The force at its input samples, N.
+    dt_in_s : float
+        Input sampling interval, s.
+    t0_s : float
+        Time of the first sample, s.
+    dt_requested_s : float
+        The largest step asked for, s.
+    dt_s : float
+        Simulation step (largest ≤ ``dt_requested_s`` dividing ``dt_in_s``), s.
+    factor : int
+        ``dt_in_s / dt_s``.
+    fe_sim_N : ndarray
+        The force on the simulation grid, N.
+    t_in_s, t_sim_s : ndarray
+        Input and simulation times, s.
+    hold_index : ndarray
+        For each simulation sample, the index of the input sample held there (zero-order
+        hold of a series given on the force's grid).
+    """
+
+    values_N: np.ndarray
+    dt_in_s: float
+    t0_s: float
+    dt_requested_s: float
+    dt_s: float
+    factor: int
+    fe_sim_N: np.ndarray
+    t_in_s: np.ndarray
+    t_sim_s: np.ndarray
+    hold_index: np.ndarray
+
+    @property
+    def n_sim(self) -> int:
+        """Number of simulation samples."""
+        return int(self.fe_sim_N.size)
+
+
+def prepare_force(fe, dt_s: float = DEFAULT_DT_S) -> PreparedForce:
+    """Validate an excitation force and put it on the simulation grid once.
+
+    Parameters
+    ----------
+    fe : xarray.DataArray or array_like
+        Excitation force, N, as for :func:`simulate` (a DataArray on a uniform ``time``
+        coordinate in s, or an array already on the ``dt_s`` grid).
+    dt_s : float
+        Largest simulation step, s.
+
+    Returns
+    -------
+    PreparedForce
+        To pass as ``fe`` to :func:`simulate`; the results are identical to passing ``fe``.
+
+    Raises
+    ------
+    ParameterError
+        A force without a uniform time coordinate, with fewer than two samples or with
+        non-finite samples; a non-positive step.
+    """
+    values, dt_in, t0 = _force_series(fe, dt_s)
+    return _prepare(values, dt_in, t0, float(dt_s))
+
+
+def _prepare(values: np.ndarray, dt_in: float, t0: float, dt_requested: float) -> PreparedForce:
+    dt, factor = simulation_step(dt_in, dt_requested)
+    t_in = t0 + dt_in * np.arange(values.size)
+    fe_sim = upsample_band_limited(values, factor)
+    t_sim = t0 + dt * np.arange(fe_sim.size)
+    hold = _hold_map(t_in, t_in, factor, fe_sim.size, t_sim)
+    return PreparedForce(_read_only(values.copy()), dt_in, t0, dt_requested, dt, factor,
+                         _read_only(fe_sim), _read_only(t_in), _read_only(t_sim),
+                         _read_only(hold))
+
+
+def _prepared(fe, dt_s: float | None) -> PreparedForce:
+    """The prepared force for a call: ``fe`` itself when it was prepared for this step."""
+    if isinstance(fe, PreparedForce):
+        if dt_s is None or float(dt_s) == fe.dt_requested_s:
+            return fe
+        if not (math.isfinite(dt_s) and dt_s > 0):
+            raise ParameterError(f"dt_s must be positive and finite, got {dt_s!r}")
+        return _prepare(fe.values_N, fe.dt_in_s, fe.t0_s, float(dt_s))
+    return prepare_force(fe, DEFAULT_DT_S if dt_s is None else dt_s)
 
 
 def _estimate_series(omega_hat, t_in: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -129,6 +233,14 @@ def _hold_map(t_est: np.ndarray, t_in: np.ndarray, factor: int, n_sim: int,
     return hold_indices(t_est, t_sim)
 
 
+def _estimate_hold(force: PreparedForce, t_est: np.ndarray) -> np.ndarray:
+    """Hold map of an estimate series onto the simulation grid (the force's own if equal)."""
+    t_in = force.t_in_s
+    if t_est is t_in or (t_est.size == t_in.size and np.array_equal(t_est, t_in)):
+        return force.hold_index
+    return hold_indices(t_est, force.t_sim_s)
+
+
 def _on_grid(values, idx_est: np.ndarray, idx_in: np.ndarray, n_est: int, n_in: int,
              what: str) -> np.ndarray:
     """Expand a constant or a series on the estimate (or force) grid onto the simulation grid."""
@@ -151,16 +263,18 @@ def _nan_metrics() -> dict:
 
 
 def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float | None = DEFAULT_FMAX_N,
-             dt_s: float = DEFAULT_DT_S, rss=None, wave_power_W_per_m: float | None = None,
+             dt_s: float | None = None, rss=None, wave_power_W_per_m: float | None = None,
              timeseries: bool = False, schedule: PTOSchedule | None = None,
              x_limit_m: float = DEFAULT_X_LIMIT_M) -> SimulationResult:
     """Simulate the body in heave under a PTO tuned to ω̂(t), from rest.
 
     Parameters
     ----------
-    fe : xarray.DataArray or array_like
-        Excitation force, N: a DataArray on a uniform ``time`` coordinate (s), or an array
-        already on the ``dt_s`` grid. A coarser force is upsampled band-limited.
+    fe : xarray.DataArray, array_like or PreparedForce
+        Excitation force, N: a DataArray on a uniform ``time`` coordinate (s), an array
+        already on the ``dt_s`` grid, or a :class:`PreparedForce` (:func:`prepare_force`,
+        the same numbers without redoing the resampling on every call). A coarser force is
+        upsampled band-limited.
     db : HydroDatabase
         Body and hydrodynamic coefficients.
     controller : {"passive", "reactive"}
@@ -171,9 +285,10 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
         the next estimate (zero-order hold, causal).
     fmax_N : float or None
         Saturation of the PTO force (PC) or of each term (RC), N; ``None`` or ``inf`` for none.
-    dt_s : float
-        Largest simulation step, s. The step used is the largest one ≤ ``dt_s`` that divides
-        the force's sampling interval (reported as ``metrics["dt_s"]``).
+    dt_s : float, optional
+        Largest simulation step, s (default: the step a PreparedForce was prepared for, else
+        ``DEFAULT_DT_S``). The step used is the largest one ≤ ``dt_s`` that divides the
+        force's sampling interval (reported as ``metrics["dt_s"]``).
     rss : RadiationStateSpace, optional
         Radiation state-space; by default fitted once per database object and cached.
     wave_power_W_per_m : float, optional
@@ -182,7 +297,9 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
         Also return time series (x, ẋ, fe, fp and its terms, ω̂, Bp, Sp, cumulative energies).
     schedule : PTOSchedule, optional
         Gains given directly instead of ``controller`` + ``omega_hat`` (constant or on the
-        force's input grid).
+        force's input grid). ``schedule=pto_gains(controller, w, db)`` gives the same result
+        as ``controller=controller, omega_hat=w`` for ``w`` on the force's grid, so gains can
+        be computed once and reused across PTO limits.
     x_limit_m : float
         |x| beyond which the run stops with status ``"diverged"``, m.
 
@@ -211,30 +328,27 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
         raise ParameterError(f"fmax_N must be positive (or None for no saturation), got {fmax_N!r}")
     if not (math.isfinite(x_limit_m) and x_limit_m > 0):
         raise ParameterError(f"x_limit_m must be positive and finite, got {x_limit_m!r}")
-    values, dt_in, t0 = _force_series(fe, dt_s)
-    dt, factor = simulation_step(dt_in, dt_s)
-    t_in = t0 + dt_in * np.arange(values.size)
-    fe_sim = np.ascontiguousarray(upsample_band_limited(values, factor))
-    t_sim = t0 + dt * np.arange(fe_sim.size)
+    force = _prepared(fe, dt_s)
+    dt = force.dt_s
+    fe_sim, t_in, t_sim, idx_in = force.fe_sim_N, force.t_in_s, force.t_sim_s, force.hold_index
 
-    idx_in = _hold_map(t_in, t_in, factor, fe_sim.size, t_sim)
     if schedule is None:
         if omega_hat is None:
             raise ParameterError("simulate: give omega_hat (or a PTO schedule)")
         t_est, w_est = _estimate_series(omega_hat, t_in)
         schedule = pto_gains(controller, w_est, db)
-        idx_est = (idx_in if t_est is t_in
-                   else _hold_map(t_est, t_in, factor, fe_sim.size, t_sim))
-        omega_sim = _on_grid(schedule.omega_used_rad_s, idx_est, idx_in, t_est.size,
-                             t_in.size, "omega_hat")
+        idx_est = _estimate_hold(force, t_est)
     else:
+        # Gains given directly are a constant or a series on the force's grid; the frequency
+        # they were tuned to (NaN for custom gains) is carried through for the metrics.
         t_est, idx_est = t_in, idx_in
         controller = schedule.controller
-        omega_sim = np.full(t_sim.size, math.nan)
     bp = _on_grid(schedule.damping_N_s_per_m, idx_est, idx_in, t_est.size, t_in.size,
                   "PTO damping")
     sp = _on_grid(schedule.stiffness_N_per_m, idx_est, idx_in, t_est.size, t_in.size,
                   "PTO stiffness")
+    omega_sim = _on_grid(schedule.omega_used_rad_s, idx_est, idx_in, t_est.size, t_in.size,
+                         "omega_hat")
 
     # Building the model (radiation fit, matrix exponential) is one-time, cached work like
     # loading the database: it is reported apart and kept out of elapsed_s.
@@ -313,7 +427,7 @@ def _timeseries(ts, t_sim, fe_sim, bp, sp, omega_sim, n_done) -> xr.Dataset:
     coords = {"time": ("time", t_sim[sl], {"units": "s"})}
 
     def var(values, units, long_name):
-        return ("time", np.asarray(values[sl], dtype=float),
+        return ("time", np.array(values[sl], dtype=float),
                 {"units": units, "long_name": long_name})
 
     return xr.Dataset(
