@@ -57,8 +57,11 @@ class HHTConfig:
 
     Parameters
     ----------
-    library : str
-        EMD implementation: "compiled" (default; emd's sift compiled), "emd" or "pyemd".
+    library : str, optional
+        EMD implementation: "compiled" (emd's sift with parabolic extrema, compiled), "emd" or
+        "pyemd". Default: "compiled" with ``parabolic_extrema``, else "emd" (without parabolic
+        refinement emd pads the extrema by Rilling's rule, which the compiled sift does not
+        implement).
     max_imfs : int, optional
         Upper bound on the number of IMFs; never above ⌊log₂ Ns⌋ − 1.
     parabolic_extrema : bool
@@ -72,7 +75,7 @@ class HHTConfig:
         Clip band of the instantaneous frequency; default [0.1, 0.9 π/Ts].
     """
 
-    library: str = "compiled"
+    library: str | None = None
     max_imfs: int | None = None
     parabolic_extrema: bool = True
     pad_s: float = 60.0
@@ -84,9 +87,14 @@ class HHTConfig:
         if not isinstance(self.parabolic_extrema, bool):
             raise ParameterError(f"parabolic_extrema must be true or false, got "
                                  f"{self.parabolic_extrema!r}")
+        if self.library is None:
+            object.__setattr__(self, "library", "compiled" if self.parabolic_extrema else "emd")
         if self.library not in LIBRARIES:
             raise ParameterError(f"library must be one of {list(LIBRARIES)}, got "
                                  f"{self.library!r}")
+        if self.library == "compiled" and not self.parabolic_extrema:
+            raise ParameterError("library='compiled' implements emd's sift with parabolic "
+                                 "extrema; for parabolic_extrema=false use library='emd'")
         if self.max_imfs is not None:
             try:
                 m = int(self.max_imfs)
@@ -146,7 +154,10 @@ def sift(x: np.ndarray, max_imfs: int, library: str = "compiled",
     if n_ext < _MIN_EXTREMA:
         raise DataError(f"hht: signal has {n_ext} extrema; EMD needs at least {_MIN_EXTREMA}")
     if library == "compiled":
-        imfs, residual, status, _ = _sift.sift(x, max_imfs, parabolic_extrema)
+        if not parabolic_extrema:
+            raise ParameterError("library='compiled' implements emd's sift with parabolic "
+                                 "extrema; for parabolic_extrema=false use library='emd'")
+        imfs, residual, status, _ = _sift.sift(x, max_imfs, True)
         if status == _sift.TOO_FEW_EXTREMA:
             raise DataError("hht: signal has fewer than two strict maxima or minima (flat "
                             "peaks do not count); EMD cannot sift it")
