@@ -7,7 +7,7 @@ Steps:
    the SD criterion, library defaults otherwise), capped at N = ⌊log₂ Ns⌋ − 1 IMFs (a cap: the
    sift may stop earlier). The default backend (``library="compiled"``,
    :mod:`wectune.estimators._sift`) is that same sift compiled with numba: it gives emd's IMFs
-   to ~1e-13 (tested) at 20–50× less cost (benchmarks/README.md), which matters for year-long
+   to ~1e-13 (tested) at 1/10–1/20 of the cost (benchmarks/README.md), which matters for year-long
    sweeps. ``library="emd"`` runs emd 0.8.1 itself; PyEMD (``library="pyemd"``) is kept for
    cross-checking — the tests compare them. PyEMD's stopping rules differ, so IMF counts differ
    on broadband seas; the dominant IMF is what matters here.
