@@ -15,6 +15,7 @@ where both laws reduce to their mildest setting). Every replaced or clamped valu
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,13 +79,51 @@ def _check_controller(controller: str) -> str:
     return controller
 
 
-def _grid_bounds(db) -> tuple[float, float]:
-    """Lowest positive and highest grid frequency (S/ω needs ω > 0), rad/s."""
+@dataclass(frozen=True)
+class _Tables:
+    """What the PTO laws read from a database, read once per database object.
+
+    ``A`` and ``B`` are the database's own values at its grid nodes, so interpolating them
+    linearly inside the grid gives exactly what the database's interpolation gives there.
+    """
+
+    grid: np.ndarray
+    added_mass_kg: np.ndarray
+    damping_N_s_per_m: np.ndarray
+    mass_kg: float
+    stiffness_N_per_m: float
+    lo: float
+    hi: float
+
+
+#: Per-database tables; weak keys, so a database that is dropped is not kept alive.
+_TABLES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _tables(db) -> _Tables:
+    try:
+        return _TABLES[db]
+    except (KeyError, TypeError):
+        pass
     grid = np.asarray(db.omega_rad_s, dtype=float)
     positive = grid[grid > 0]
     if positive.size == 0:
         raise ParameterError(f"{db.source}: the frequency grid has no positive value")
-    return float(positive[0]), float(grid[-1])
+    t = _Tables(grid, np.asarray(db.added_mass_kg(grid), dtype=float),
+                np.asarray(db.radiation_damping_N_s_per_m(grid), dtype=float),
+                float(db.mass_kg), float(db.hydrostatic_stiffness_N_per_m),
+                float(positive[0]), float(grid[-1]))
+    try:
+        _TABLES[db] = t
+    except TypeError:
+        pass  # an object that cannot be weakly referenced is simply read every time
+    return t
+
+
+def _grid_bounds(db) -> tuple[float, float]:
+    """Lowest positive and highest grid frequency (S/ω needs ω > 0), rad/s."""
+    t = _tables(db)
+    return t.lo, t.hi
 
 
 def safe_omega(omega_hat_rad_s, db) -> tuple[np.ndarray, int, int]:
@@ -127,10 +166,16 @@ def safe_omega(omega_hat_rad_s, db) -> tuple[np.ndarray, int, int]:
 def gains_at(controller: str, omega_rad_s: np.ndarray, db) -> tuple[np.ndarray, np.ndarray]:
     """Bp (N s/m) and Sp (N/m) of a PTO law at frequencies already inside the grid."""
     w = np.asarray(omega_rad_s, dtype=float)
-    m = db.mass_kg
-    S = db.hydrostatic_stiffness_N_per_m
-    A = np.asarray(db.added_mass_kg(w), dtype=float)
-    B = np.asarray(db.radiation_damping_N_s_per_m(w), dtype=float)
+    t = _tables(db)
+    m = t.mass_kg
+    S = t.stiffness_N_per_m
+    if w.size and np.isfinite(w).all() and w.min() >= t.grid[0] and w.max() <= t.grid[-1]:
+        # Inside the grid the database interpolates its node values linearly: do it directly.
+        A = np.interp(w, t.grid, t.added_mass_kg)
+        B = np.interp(w, t.grid, t.damping_N_s_per_m)
+    else:
+        A = np.asarray(db.added_mass_kg(w), dtype=float)
+        B = np.asarray(db.radiation_damping_N_s_per_m(w), dtype=float)
     if _check_controller(controller) == "passive":
         reactance = w * (m + A) - S / w
         return np.hypot(B, reactance), np.zeros_like(w)

@@ -130,6 +130,19 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
     s = np.zeros(n)
     w = np.zeros(n)
     acc = np.zeros(N_ACC)
+    # Accumulators live in locals (registers) during the loop and go to ``acc`` on return;
+    # the arithmetic and its order are those of the plain formulas, so results do not change.
+    e_abs = 0.0
+    e_rea = 0.0
+    e_rea_gross = 0.0
+    e_exc = 0.0
+    e_rad = 0.0
+    max_pw = 0.0
+    max_f = 0.0
+    max_x = 0.0
+    max_v = 0.0
+    n_sat_d = 0.0
+    n_sat_s = 0.0
     # Sample 0: at rest, the PTO force is zero.
     fd = 0.0
     fs = 0.0
@@ -142,6 +155,8 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
         for j in range(6):
             ts_out[j, 0] = 0.0
     dt_half = 0.5 * dt
+    status = STATUS_OK
+    n_done = N
     for k in range(N - 1):
         fe1 = fe[k + 1]
         for i in range(n):
@@ -155,7 +170,9 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
         x = s[0]
         v = s[1]
         if not (abs(x) <= x_limit and np.isfinite(v)):
-            return STATUS_DIVERGED, k + 1, acc, s
+            status = STATUS_DIVERGED
+            n_done = k + 1
+            break
         u = fe1 + q
         conv = 0.0
         for i in range(2, n):
@@ -164,34 +181,45 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
         p_s1 = -fs * v
         p_e1 = fe1 * v
         p_r1 = conv * v
-        acc[ACC_E_ABSORBED] += dt_half * (p_d + p_d1)
-        acc[ACC_E_REACTIVE] += dt_half * (p_s + p_s1)
-        acc[ACC_E_REACTIVE_GROSS] += dt_half * (abs(p_s) + abs(p_s1))
-        acc[ACC_E_EXCITATION] += dt_half * (p_e + p_e1)
-        acc[ACC_E_RADIATED] += dt_half * (p_r + p_r1)
+        e_abs += dt_half * (p_d + p_d1)
+        e_rea += dt_half * (p_s + p_s1)
+        e_rea_gross += dt_half * (abs(p_s) + abs(p_s1))
+        e_exc += dt_half * (p_e + p_e1)
+        e_rad += dt_half * (p_r + p_r1)
         p_d = p_d1
         p_s = p_s1
         p_e = p_e1
         p_r = p_r1
         pw = abs(p_d1 + p_s1)
-        if pw > acc[ACC_MAX_POWER]:
-            acc[ACC_MAX_POWER] = pw
+        if pw > max_pw:
+            max_pw = pw
         f = abs(q)
-        if f > acc[ACC_MAX_FORCE]:
-            acc[ACC_MAX_FORCE] = f
-        if abs(x) > acc[ACC_MAX_X]:
-            acc[ACC_MAX_X] = abs(x)
-        if abs(v) > acc[ACC_MAX_V]:
-            acc[ACC_MAX_V] = abs(v)
+        if f > max_f:
+            max_f = f
+        if abs(x) > max_x:
+            max_x = abs(x)
+        if abs(v) > max_v:
+            max_v = abs(v)
         if abs(fd) >= fmax:
-            acc[ACC_N_SAT_DAMPING] += 1.0
+            n_sat_d += 1.0
         if abs(fs) >= fmax:
-            acc[ACC_N_SAT_SPRING] += 1.0
+            n_sat_s += 1.0
         if want_ts:
             ts_out[0, k + 1] = x
             ts_out[1, k + 1] = v
             ts_out[2, k + 1] = fd
             ts_out[3, k + 1] = fs
-            ts_out[4, k + 1] = acc[ACC_E_ABSORBED]
-            ts_out[5, k + 1] = acc[ACC_E_REACTIVE]
-    return STATUS_OK, N, acc, s
+            ts_out[4, k + 1] = e_abs
+            ts_out[5, k + 1] = e_rea
+    acc[ACC_E_ABSORBED] = e_abs
+    acc[ACC_E_REACTIVE] = e_rea
+    acc[ACC_E_REACTIVE_GROSS] = e_rea_gross
+    acc[ACC_E_EXCITATION] = e_exc
+    acc[ACC_E_RADIATED] = e_rad
+    acc[ACC_MAX_POWER] = max_pw
+    acc[ACC_MAX_FORCE] = max_f
+    acc[ACC_MAX_X] = max_x
+    acc[ACC_MAX_V] = max_v
+    acc[ACC_N_SAT_DAMPING] = n_sat_d
+    acc[ACC_N_SAT_SPRING] = n_sat_s
+    return status, n_done, acc, s
