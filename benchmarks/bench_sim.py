@@ -11,6 +11,8 @@ here 0.78125/8 s) by
 checks that they agree within 1 % in absorbed energy, and reports wectune's median time per
 run (passive and reactive, constrained, with a time-varying estimate), the speed ratio, and
 whether a fresh process loads the compiled kernel from numba's cache instead of compiling.
+It also times one record's 16 runs (4 ω̂ series × 2 controllers × 2 limits, as a study runs
+them) with the force and gains redone on every call and with them prepared once per record.
 
 Usage: ``python benchmarks/bench_sim.py [--record SPEC] [--repeats N]``. Without ``--record``
 the sea is a fixed-seed JONSWAP realisation (Hs 2 m, ωp 0.8 rad/s) made here, so the figure
@@ -74,6 +76,61 @@ def time_runs(fe, db, rss, controller, omega, repeats: int) -> tuple[float, dict
         res = simulate(fe, db, controller, omega_hat=omega, fmax_N=5e5, rss=rss)
         walls.append(time.perf_counter() - t0)
     return statistics.median(walls), res.metrics
+
+
+def record_combinations(fe, db, rss, repeats: int) -> dict:
+    """Cost of one record's 16 runs (4 ω̂ series × 2 controllers × 2 limits), two ways.
+
+    ``per_call``: each run passes the raw force and ω̂ to ``simulate`` (the force is
+    validated and upsampled, the gains computed, on every call). ``prepared``: the force is
+    prepared once per record (``prepare_force``) and the gains once per (estimate,
+    controller) (``pto_gains`` passed as ``schedule``), shared by both limits. The two must
+    give identical metrics.
+    """
+    from wectune.control import pto_gains
+    from wectune.sim import prepare_force, simulate
+
+    t = fe["time"].values
+    omegas = [tracking_estimate(fe),
+              0.75 + 0.05 * np.sin(2 * np.pi * t / 61.0),
+              0.85 + 0.1 * np.cos(2 * np.pi * t / 233.0),
+              np.full(t.size, 0.8)]
+    combos = [(w, c, k) for w in range(len(omegas)) for c in ("passive", "reactive")
+              for k in (None, 5e5)]
+
+    def per_call() -> list[dict]:
+        return [simulate(fe, db, c, omega_hat=omegas[w], fmax_N=k, rss=rss).metrics
+                for w, c, k in combos]
+
+    def prepared() -> list[dict]:
+        force = prepare_force(fe)
+        out, gains = [], {}
+        for w, c, k in combos:
+            if (w, c) not in gains:
+                gains[(w, c)] = pto_gains(c, omegas[w], db)
+            out.append(simulate(force, db, schedule=gains[(w, c)], fmax_N=k, rss=rss).metrics)
+        return out
+
+    def strip(ms):
+        return [{k: v for k, v in m.items() if k not in ("elapsed_s", "model_setup_s")}
+                for m in ms]
+
+    same = strip(per_call()) == strip(prepared())  # NaN-free metrics in these runs
+    walls = {"per_call": [], "prepared": []}
+    for _ in range(repeats):
+        for name, fn in (("per_call", per_call), ("prepared", prepared)):
+            t0 = time.perf_counter()
+            fn()
+            walls[name].append(time.perf_counter() - t0)
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    return {"n_runs": len(combos),
+            "per_call_s_per_record": med["per_call"],
+            "prepared_s_per_record": med["prepared"],
+            "per_call_ms_per_run": 1e3 * med["per_call"] / len(combos),
+            "prepared_ms_per_run": 1e3 * med["prepared"] / len(combos),
+            "speedup": med["per_call"] / med["prepared"],
+            "identical_metrics": same,
+            "target_ms_per_run_max": 2.5}
 
 
 _CHILD = r"""
@@ -147,10 +204,12 @@ def main(argv=None) -> int:
         "agree_within_1pct": abs(rel) < 0.01,
         "speedup_vs_reference": ref_wall / pc,
         "targets": {"time_per_run_s_max": 5e-3, "speedup_min": 1000.0},
+        "per_record_16_runs": record_combinations(fe, db, rss, max(5, args.repeats // 5)),
         "fresh_process": fresh_process_load(),
     }
     print(json.dumps(report, indent=2))
-    return 0 if report["agree_within_1pct"] else 1
+    ok = report["agree_within_1pct"] and report["per_record_16_runs"]["identical_metrics"]
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
