@@ -102,18 +102,22 @@ def resolve_records(cfg: StudyConfig) -> list[str]:
     return specs
 
 
-def unique_labels(specs: list[str]) -> list[str]:
-    """Sea-state labels of the specs, made unique by a numeric suffix."""
-    labels, seen = [], {}
-    for spec in specs:
-        label = default_label(spec)
+def make_unique(labels: list[str]) -> list[str]:
+    """The labels in order, repeats made unique by a numeric suffix (``S1``, ``S1~2``, ...)."""
+    out, seen = [], {}
+    for label in labels:
         if label in seen:
             seen[label] += 1
             label = f"{label}~{seen[label]}"
         else:
             seen[label] = 1
-        labels.append(label)
-    return labels
+        out.append(label)
+    return out
+
+
+def unique_labels(specs: list[str]) -> list[str]:
+    """Sea-state labels of the specs, made unique by a numeric suffix."""
+    return make_unique([default_label(spec) for spec in specs])
 
 
 def _detail_labels(cfg: StudyConfig, labels: list[str]) -> set[str]:

@@ -15,19 +15,8 @@ import numpy as np
 import xarray as xr
 
 from wectune.errors import DataError
+from wectune.study.study import make_unique
 from wectune.study.sweep_store import SweepStore
-
-
-def _unique(labels: list[str]) -> list[str]:
-    out, seen = [], {}
-    for label in labels:
-        if label in seen:
-            seen[label] += 1
-            label = f"{label}~{seen[label]}"
-        else:
-            seen[label] = 1
-        out.append(label)
-    return out
 
 
 def sweep_as_study_dataset(ds: xr.Dataset, max_records: int | None = None) -> xr.Dataset:
@@ -45,7 +34,7 @@ def sweep_as_study_dataset(ds: xr.Dataset, max_records: int | None = None) -> xr
     if max_records is not None:
         order = order[:max_records]
     ds = ds.isel(record=order)
-    labels = _unique([str(v) for v in ds["record_label"].values])
+    labels = make_unique([str(v) for v in ds["record_label"].values])
     out = ds.rename({"record": "sea_state"}).assign_coords(sea_state=labels)
     out["record_hash"] = out["record_key"]
     out["source"] = out["record_source"]
