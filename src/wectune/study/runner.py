@@ -193,7 +193,8 @@ def run_record(record, cfg: StudyConfig, db, rss, *, label: str | None = None,
     keeps the simulator's status. Nothing here is random: the same inputs give the same
     numbers.
     """
-    from wectune.sim import simulate
+    from wectune.control import pto_gains
+    from wectune.sim import prepare_force, simulate
     from wectune.waves import excitation_force
     from wectune.waves.spectra import sea_state_statistics
 
@@ -208,18 +209,24 @@ def run_record(record, cfg: StudyConfig, db, rss, *, label: str | None = None,
                  for e in cfg.estimators}
     ts_combo = _detail_combination(cfg) if detail else None
 
+    # The force goes onto the simulation grid once, and the gains of each estimator ×
+    # controller are computed once for all constraints: 16 runs share that work.
+    force = prepare_force(fe, cfg.dt_s)
     metrics: dict[tuple, dict] = {}
     series: dict[str, xr.Dataset] = {}
     for e in cfg.estimators:
         est = estimates[e.name]
         for c in cfg.controllers:
-            for k in cfg.constraints:
-                if est.error is not None:
+            if est.error is not None:
+                for k in cfg.constraints:
                     metrics[(e.name, c, k.name)] = {"status": est.error}
-                    continue
+                continue
+            omega = (est.omega["omega_rad_s"].values if isinstance(est.omega, xr.Dataset)
+                     else est.omega)
+            gains = pto_gains(c, omega, db)
+            for k in cfg.constraints:
                 want_ts = ts_combo == (c, k.name)
-                res = simulate(fe, db, controller=c, omega_hat=est.omega, fmax_N=k.fmax_N,
-                               dt_s=cfg.dt_s, rss=rss,
+                res = simulate(force, db, schedule=gains, fmax_N=k.fmax_N, rss=rss,
                                wave_power_W_per_m=stats["wave_power_W_per_m"],
                                timeseries=want_ts)
                 metrics[(e.name, c, k.name)] = res.metrics
