@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-SHARED_DATA = REPO_ROOT.parent / "shared" / "data" / "real-waves"
+SHARED_DATA = (REPO_ROOT.parent / "shared" / "data" / "real-waves").resolve()
 
 
 def pytest_addoption(parser):
