@@ -197,3 +197,72 @@ def summarise(omega_rad_s: np.ndarray, time_s: np.ndarray, transient_s: float) -
         "min": float(np.min(w)),
         "max": float(np.max(w)),
     }
+
+
+class OnlineEstimator:
+    """Shared frame of the online estimators (EKF, FLL): configuration, chunked updates and the
+    whole-record call.
+
+    A subclass sets ``method`` and ``config_class`` and provides ``reset(dt_s, first_sample)``
+    (which sets ``_dt``, the band ``_lo``/``_hi`` and its kernel state), ``_run_kernel(chunk,
+    w, a, p)`` (returns the index of a diverged sample or −1), ``_state_arrays()`` (the arrays
+    the kernel updates in place, restored if it diverges), ``_divergence_hint()`` and
+    ``_batch_reset(y, dt_s)`` and ``_extra_attrs()`` for :meth:`estimate`.
+    """
+
+    method = ""
+    config_class: type = object
+    causal = True
+    min_samples = 16
+
+    def __init__(self, config: Any = None, **params: Any) -> None:
+        if config is not None and params:
+            raise ParameterError(f"give either a {self.config_class.__name__} or keyword "
+                                 "parameters, not both")
+        self.config = config if config is not None else self.config_class(**params)
+        self._dt: float | None = None
+
+    def update_full(self, chunk: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Process a chunk; return (omega_rad_s, amplitude, phase_rad) for its samples.
+
+        If the loop diverges, the state is left as it was before the chunk and a
+        :class:`ParameterError` says so: no NaN ever leaves the estimator.
+        """
+        if self._dt is None:
+            raise ParameterError(f"{self.method}: call reset(dt_s, first_sample) before "
+                                 "update()")
+        y = as_chunk(chunk, self.method)
+        w = np.empty_like(y)
+        a = np.empty_like(y)
+        p = np.empty_like(y)
+        saved = [arr.copy() for arr in self._state_arrays()]
+        bad = self._run_kernel(y, w, a, p)
+        if bad >= 0:
+            for arr, old in zip(self._state_arrays(), saved):
+                arr[...] = old
+            raise ParameterError(f"{self.method} diverged at chunk sample {bad} (non-finite "
+                                 f"state): {self._divergence_hint()}")
+        return w, a, p
+
+    def update(self, chunk: Any) -> np.ndarray:
+        """Process a chunk of samples; return ω̂ (rad/s) for each."""
+        return self.update_full(chunk)[0]
+
+    def estimate(self, signal: Any, dt_s: float | None = None) -> xr.Dataset:
+        """Estimate ω̂(t), amplitude and phase of a whole record."""
+        y, time_s, dt = as_signal(signal, dt_s, method=self.method,
+                                  min_samples=self.min_samples)
+        self._batch_reset(y, dt)
+        w, a, p = self.update_full(y)
+        units = signal.attrs.get("units", "") if isinstance(signal, xr.DataArray) else ""
+        return make_dataset(time_s, w, method=self.method, config=self.config,
+                            n_clamped=self.n_clamped, causal=self.causal, amplitude=a,
+                            amplitude_units=units, phase=p,
+                            extra_attrs={"omega_min_rad_s": self._lo,
+                                         "omega_max_rad_s": self._hi, **self._extra_attrs()})
+
+    def _batch_reset(self, y: np.ndarray, dt_s: float) -> None:
+        self.reset(dt_s, y[0])
+
+    def _extra_attrs(self) -> dict[str, Any]:
+        return {}

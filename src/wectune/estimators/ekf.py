@@ -32,12 +32,11 @@ import math
 from typing import Any
 
 import numpy as np
-import xarray as xr
 from numba import njit
 
 from wectune.errors import ParameterError
-from wectune.estimators._common import (as_chunk, as_signal, check_covariance, check_dt,
-                                        check_optional_positive, check_positive, make_dataset)
+from wectune.estimators._common import (OnlineEstimator, check_covariance, check_dt, check_optional_positive,
+                                        check_positive)
 
 _MIN_SAMPLES = 16  # fewer than this cannot show a single wave at the buoy's rate
 
@@ -225,7 +224,7 @@ def ekf_kernel(y, dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux,
     return -1
 
 
-class EKFEstimator:
+class EKFEstimator(OnlineEstimator):
     """Online EKF frequency estimator.
 
     Use :meth:`estimate` for a whole record, or :meth:`reset` then :meth:`update` with chunks
@@ -235,14 +234,8 @@ class EKFEstimator:
     method = "ekf"
     causal = True
     config_class = EKFConfig
+    min_samples = _MIN_SAMPLES
 
-    def __init__(self, config: EKFConfig | None = None, **params: Any) -> None:
-        if config is not None and params:
-            raise ParameterError("give either an EKFConfig or keyword parameters, not both")
-        self.config = config if config is not None else EKFConfig(**params)
-        self._dt: float | None = None
-
-    # ----- online interface -----
     def reset(self, dt_s: float, first_sample: float) -> None:
         """Initialise at sampling interval ``dt_s`` (s); ``first_sample`` sets ψ0 only.
 
@@ -269,34 +262,12 @@ class EKFEstimator:
         """Samples clamped to the band since the last reset."""
         return int(self._aux[_NCLAMP]) if self._dt is not None else 0
 
-    def update_full(self, chunk: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Process a chunk; return (omega_rad_s, amplitude, phase_rad) for its samples."""
-        if self._dt is None:
-            raise ParameterError("ekf: call reset(dt_s, first_sample) before update()")
-        y = as_chunk(chunk, self.method)
-        w = np.empty_like(y)
-        a = np.empty_like(y)
-        p = np.empty_like(y)
-        bad = ekf_kernel(y, self._dt, self._x, self._P, self._Q, self.config.r, self._lo,
-                         self._hi, self._scale, self.config.scale_tau_s, self._aux, w, a, p)
-        if bad >= 0:
-            raise ParameterError(f"ekf diverged at chunk sample {bad} (non-finite state); check "
-                                 "input_scale, r and the covariances")
-        return w, a, p
+    def _state_arrays(self) -> tuple[np.ndarray, ...]:
+        return self._x, self._P, self._aux
 
-    def update(self, chunk: Any) -> np.ndarray:
-        """Process a chunk of samples; return ω̂ (rad/s) for each."""
-        return self.update_full(chunk)[0]
+    def _run_kernel(self, y, w, a, p) -> int:
+        return ekf_kernel(y, self._dt, self._x, self._P, self._Q, self.config.r, self._lo,
+                          self._hi, self._scale, self.config.scale_tau_s, self._aux, w, a, p)
 
-    # ----- batch interface -----
-    def estimate(self, signal: Any, dt_s: float | None = None) -> xr.Dataset:
-        """Estimate ω̂(t), amplitude and phase of a whole record (causal)."""
-        y, time_s, dt = as_signal(signal, dt_s, method=self.method, min_samples=_MIN_SAMPLES)
-        self.reset(dt, y[0])
-        w, a, p = self.update_full(y)
-        units = signal.attrs.get("units", "") if isinstance(signal, xr.DataArray) else ""
-        return make_dataset(time_s, w, method=self.method, config=self.config,
-                            n_clamped=self.n_clamped, causal=True, amplitude=a,
-                            amplitude_units=units, phase=p,
-                            extra_attrs={"omega_min_rad_s": self._lo,
-                                         "omega_max_rad_s": self._hi})
+    def _divergence_hint(self) -> str:
+        return "check input_scale, r and the covariances"

@@ -30,15 +30,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
 
 import numpy as np
-import xarray as xr
 from numba import njit
 
 from wectune.errors import ParameterError
-from wectune.estimators._common import (as_chunk, as_signal, check_dt, check_optional_positive,
-                                        check_positive, make_dataset)
+from wectune.estimators._common import (OnlineEstimator, check_dt, check_optional_positive,
+                                        check_positive)
 
 _MIN_SAMPLES = 16
 GAINS = ("lowpass", "normalised", "instantaneous")
@@ -159,7 +157,7 @@ def fll_kernel(u_in, dt, state, kappa, gamma, gain_code, tau, scale, omega_lo, o
     return -1
 
 
-class FLLEstimator:
+class FLLEstimator(OnlineEstimator):
     """Online SOGI-FLL frequency estimator.
 
     Use :meth:`estimate` for a whole record, or :meth:`reset` then :meth:`update` with chunks
@@ -168,12 +166,7 @@ class FLLEstimator:
 
     method = "fll"
     config_class = FLLConfig
-
-    def __init__(self, config: FLLConfig | None = None, **params: Any) -> None:
-        if config is not None and params:
-            raise ParameterError("give either an FLLConfig or keyword parameters, not both")
-        self.config = config if config is not None else FLLConfig(**params)
-        self._dt: float | None = None
+    min_samples = _MIN_SAMPLES
 
     @property
     def causal(self) -> bool:
@@ -211,42 +204,25 @@ class FLLEstimator:
         """Samples clamped to the band since the last reset."""
         return int(self._state[_NCLAMP]) if self._dt is not None else 0
 
-    def update_full(self, chunk: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Process a chunk; return (omega_rad_s, amplitude, phase_rad) for its samples."""
-        if self._dt is None:
-            raise ParameterError("fll: call reset(dt_s, first_sample) before update()")
-        u = as_chunk(chunk, self.method)
-        w = np.empty_like(u)
-        a = np.empty_like(u)
-        p = np.empty_like(u)
+    def _state_arrays(self) -> tuple[np.ndarray, ...]:
+        return (self._state,)
+
+    def _run_kernel(self, u, w, a, p) -> int:
         cfg = self.config
-        state_before = self._state.copy()
-        bad = fll_kernel(u, self._dt, self._state, cfg.kappa, cfg.gamma, _GAIN_CODE[cfg.gain],
-                         cfg.power_tau_s, self._scale, self._lo, self._hi, w, a, p)
-        if bad >= 0:
-            self._state = state_before
-            raise ParameterError(f"fll diverged at chunk sample {bad} (gain={cfg.gain!r}, "
-                                 f"gamma={cfg.gamma}, input_scale={self._scale:.6g}): the loop "
-                                 "gain is too high for this input; with gain='normalised' the "
-                                 "input must be scaled to about unit amplitude")
-        return w, a, p
+        return fll_kernel(u, self._dt, self._state, cfg.kappa, cfg.gamma, _GAIN_CODE[cfg.gain],
+                          cfg.power_tau_s, self._scale, self._lo, self._hi, w, a, p)
 
-    def update(self, chunk: Any) -> np.ndarray:
-        """Process a chunk of samples; return ω̂ (rad/s) for each."""
-        return self.update_full(chunk)[0]
+    def _divergence_hint(self) -> str:
+        cfg = self.config
+        return (f"gain={cfg.gain!r}, gamma={cfg.gamma}, input_scale={self._scale:.6g}: the "
+                "loop gain is too high for this input; with gain='normalised' the input must "
+                "be scaled to about unit amplitude")
 
-    def estimate(self, signal: Any, dt_s: float | None = None) -> xr.Dataset:
-        """Estimate ω̂(t), amplitude (ξ² + ξ*²)^½ and phase of a whole record."""
-        y, time_s, dt = as_signal(signal, dt_s, method=self.method, min_samples=_MIN_SAMPLES)
+    def _batch_reset(self, y: np.ndarray, dt_s: float) -> None:
         scale = None
         if self.config.gain == "normalised" and self.config.input_scale is None:
             scale = math.sqrt(2.0) * float(np.sqrt(np.mean(y * y)))  # whole record: non-causal
-        self.reset(dt, y[0], input_scale=scale)
-        w, a, p = self.update_full(y)
-        units = signal.attrs.get("units", "") if isinstance(signal, xr.DataArray) else ""
-        return make_dataset(time_s, w, method=self.method, config=self.config,
-                            n_clamped=self.n_clamped, causal=self.causal, amplitude=a,
-                            amplitude_units=units, phase=p,
-                            extra_attrs={"omega_min_rad_s": self._lo,
-                                         "omega_max_rad_s": self._hi,
-                                         "input_scale_used": self._scale})
+        self.reset(dt_s, y[0], input_scale=scale)
+
+    def _extra_attrs(self) -> dict:
+        return {"input_scale_used": self._scale}

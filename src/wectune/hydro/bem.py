@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
-import xarray as xr
 
 from wectune.constants import GRAVITY_M_S2, RHO_SEAWATER_KG_M3
 from wectune.errors import ParameterError
