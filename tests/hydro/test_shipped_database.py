@@ -58,7 +58,7 @@ def test_metadata_names_solver_and_version(shipped_db):
 
 def test_two_wave_force_spectrum_frequencies(shipped_db):
     # paper §V-C: zeta = 2 cos(2πt/6) + cos(2πt/8) gives ωe,fe = 0.94 and ω1,fe = 0.96 rad/s
-    # (±0.01, DESIGN.md §4); for two lines, m_n = Σ F_k² ω_k^n.
+    # (±0.01, the paper §V-C); for two lines, m_n = Σ F_k² ω_k^n.
     w = np.array([2 * np.pi / 6, 2 * np.pi / 8])
     power = (np.array([2.0, 1.0]) * np.abs(shipped_db.excitation_N_per_m(w))) ** 2
     omega_e = power.sum() / (power / w).sum()

@@ -1,6 +1,6 @@
 """PTO laws: passive and reactive gains tuned to an estimated wave frequency.
 
-Sign convention (DESIGN.md §2): the PTO force on the body is
+Sign convention (README, "Physics and conventions"): the PTO force on the body is
 
 * passive control (PC): ``fp = −Bp(t) ẋ`` with
   ``Bp = sqrt(B(ω̂)² + (ω̂ (m + A(ω̂)) − S/ω̂)²)``, ``Sp = 0``;

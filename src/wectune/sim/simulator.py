@@ -1,6 +1,6 @@
 """Time-domain simulation of the heaving body with a frequency-tuned PTO, and its metrics.
 
-Energy sign convention (DESIGN.md §2): the PTO force on the body is ``fp = f_damping +
+Energy sign convention (README, "Physics and conventions"): the PTO force on the body is ``fp = f_damping +
 f_spring`` (after saturation). Absorbed energy ``E = ∫ −f_damping ẋ dt`` (≥ 0 for Bp ≥ 0),
 mean power ``P̄ = E / T``, instantaneous PTO power ``p = −fp ẋ``, PTO rating
 ``p2a = max|p| / P̄``, net reactive energy ``Er = ∫ −f_spring ẋ dt``, gross reactive energy
