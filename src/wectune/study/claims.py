@@ -1,7 +1,7 @@
 """The reference study's claims, checked against the numbers of a run.
 
-Each claim of the reference study (its §V–VI and conclusion) is turned into a measurable statement, evaluated on the
-study dataset, and reported beside the paper's own figures with a verdict: ``"agrees"``,
+Each claim of the reference study (its §V–VI and conclusion) is turned into a measurable
+statement, evaluated on the study dataset, and reported beside the paper's own figures with a verdict: ``"agrees"``,
 ``"disagrees"`` or ``"not evaluated"`` (the run lacks the estimator, controller or sea states
 the claim needs). Nothing here knows the expected answer: every number comes from the dataset.
 
