@@ -9,9 +9,10 @@ Usage::
 
     python benchmarks/bench_sweep.py [--records N] [--repeats R]
 
-Prints JSON. Cluster start-up is timed apart from the steady rate (the rate counts records
-finished after the first one per worker, so compilation and imports in a fresh worker are
-excluded from it but included in ``wall_s``).
+Prints JSON. Cluster start-up and a first warm-up pass over the records are timed apart from
+the steady rate (a second pass into a fresh store), so imports and numba cache loads in fresh
+worker processes are excluded from it but included in ``wall_s``. The serial baseline gets the
+same warm-up pass.
 """
 from __future__ import annotations
 
@@ -41,14 +42,14 @@ def _serial(cfg, specs, db, rss) -> dict:
     from wectune.study.runner import RecordTask, run_records
 
     tasks = [RecordTask(spec=s, label=str(i), detail=False) for i, s in enumerate(specs)]
-    run_records(tasks[:1], cfg, db, rss, jobs=1, use_cache=False)  # compile / warm caches
+    run_records(tasks, cfg, db, rss, jobs=1, use_cache=False)  # a full warm-up pass
     t0 = time.perf_counter()
     run_records(tasks, cfg, db, rss, jobs=1, use_cache=False)
     wall = time.perf_counter() - t0
     return {"records": len(specs), "wall_s": wall, "records_per_s": len(specs) / wall}
 
 
-def _sweep(cfg, specs, n_workers: int) -> dict:
+def _sweep(cfg, specs, n_workers: int, **kw) -> dict:
     from distributed import Client, LocalCluster
 
     from wectune.study.sweep import run_sweep
@@ -59,15 +60,19 @@ def _sweep(cfg, specs, n_workers: int) -> dict:
         with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                           dashboard_address=None) as cluster, Client(cluster) as client:
             startup = time.perf_counter() - t0
-            # one warm-up record per worker (imports, numba cache load) in its own store
-            run_sweep(cfg, tmp / "warm.zarr", specs[:n_workers], client=client)
+            # A full warm-up pass in a store of its own: a fresh worker process runs its
+            # first records up to twice as slowly (imports, numba cache loads, allocator
+            # warm-up), a one-off cost of seconds that a year of records does not see.
             t1 = time.perf_counter()
-            report = run_sweep(cfg, tmp / "s.zarr", specs, client=client)
+            run_sweep(cfg, tmp / "warm.zarr", specs, client=client, **kw)
+            warm = time.perf_counter() - t1
+            t1 = time.perf_counter()
+            report = run_sweep(cfg, tmp / "s.zarr", specs, client=client, **kw)
             steady = time.perf_counter() - t1
         wall = time.perf_counter() - t0
         assert report.n_done == len(specs), report.as_dict()
         return {"workers": n_workers, "records": len(specs), "cluster_startup_s": startup,
-                "steady_s": steady, "records_per_s": len(specs) / steady, "wall_s": wall}
+                "warm_up_pass_s": warm, "steady_s": steady, "records_per_s": len(specs) / steady, "wall_s": wall}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -233,10 +233,7 @@ def run_record(record, cfg: StudyConfig, db, rss, *, label: str | None = None,
                 if want_ts and res.timeseries is not None:
                     series[e.name] = res.timeseries
 
-    ds = _record_dataset(cfg, metrics, estimates, stats)
-    for name, var in spectra.items():
-        ds[name] = var
-    ds = ds.assign_coords(omega=("omega", SPECTRUM_OMEGA_RAD_S, {"units": "rad/s"}))
+    ds = _record_dataset(cfg, metrics, estimates, stats, spectra)
     ds.attrs.update({"record_hash": record.content_hash(), "source": record.source,
                      "label": label, "mean_after_s": mean_after, "duration_s": duration,
                      "fs_hz": float(record.fs_hz)})
@@ -244,7 +241,10 @@ def run_record(record, cfg: StudyConfig, db, rss, *, label: str | None = None,
     return RecordResult(label=label, dataset=ds, detail=out_detail)
 
 
-def _record_dataset(cfg: StudyConfig, metrics: dict, estimates: dict, stats: dict) -> xr.Dataset:
+def _record_dataset(cfg: StudyConfig, metrics: dict, estimates: dict, stats: dict,
+                    spectra: dict | None = None) -> xr.Dataset:
+    # Built in one constructor call: every later assignment would re-align and merge the
+    # whole dataset (a few ms per record, a tenth of a record's time in a sweep).
     est_names = [e.name for e in cfg.estimators]
     ctrls = list(cfg.controllers)
     cons = [k.name for k in cfg.constraints]
@@ -286,6 +286,9 @@ def _record_dataset(cfg: StudyConfig, metrics: dict, estimates: dict, stats: dic
         "constraint": ("constraint", cons),
         "fmax_N": ("constraint", fmax, {"units": "N", "long_name": "PTO force limit (NaN: none)"}),
     }
+    if spectra:
+        data_vars.update(spectra)
+        coords["omega"] = ("omega", SPECTRUM_OMEGA_RAD_S, {"units": "rad/s"})
     return xr.Dataset(data_vars, coords=coords)
 
 

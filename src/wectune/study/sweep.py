@@ -402,8 +402,13 @@ def dask_client(scheduler: str | None, n_workers: int) -> Iterator[Any]:
         return
     if n_workers < 1:
         raise ConfigError(f"--workers must be at least 1, got {n_workers}")
-    cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+    import dask
+
+    # No dashboard, so no use for the workers' statistical profiler, which stops the task
+    # thread every 10 ms to walk its stack.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
     try:
         client = Client(cluster)
         try:
@@ -498,7 +503,9 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
     retries : int
         Extra attempts of a task that fails outright on the cluster.
     flush_records, flush_seconds : int, float
-        Commit buffered results every so many records or seconds, whichever comes first.
+        Commit buffered results every so many records or seconds, whichever comes first
+        (a commit costs the client about 0.2 s whatever its size; a kill loses at most the
+        uncommitted results, which the next run recomputes).
     progress : bool
         Show a progress bar on stderr.
     run_fn, context_fn, load_fn : callable

@@ -90,14 +90,19 @@ class RecordOutcome:
         """Take the variables and coordinates of a per-record dataset (no ``record`` dim)."""
         if "record" in dataset.dims:
             raise DataError("a per-record result must not have a 'record' dimension")
+        # Variables, not DataArrays: building a DataArray per name (with its coordinates)
+        # costs more than the copy of its values.
+        all_vars = dataset.variables
         variables = {}
-        for name, var in dataset.data_vars.items():
+        for name in dataset.data_vars:
             if name in RESERVED_VARS:
                 raise DataError(f"per-record result variable {name!r}: the name is reserved "
                                 "for the sweep store's bookkeeping")
+            var = all_vars[name]
             variables[str(name)] = (tuple(var.dims), np.asarray(var.values), _units(var))
-        static = {str(name): (tuple(c.dims), np.asarray(c.values), _units(c))
-                  for name, c in dataset.coords.items()}
+        static = {str(name): (tuple(all_vars[name].dims), np.asarray(all_vars[name].values),
+                              _units(all_vars[name]))
+                  for name in dataset.coords}
         return cls(key=key, status="ok", info=info, variables=variables, static=static)
 
     @classmethod
@@ -139,6 +144,7 @@ class SweepGroup:
         self._array_names: set[str] | None = None
         self._capacity_cache: int | None = None
         self._arrays_cache: dict[str, zarr.Array] | None = None
+        self._keys_cache: set[str] | None = None
 
     # -- reading ---------------------------------------------------------------------------
     @property
@@ -236,7 +242,9 @@ class SweepGroup:
 
         Outcomes whose key is already committed are dropped (a record is stored once).
         """
-        done = set(self.committed_keys())
+        if self._keys_cache is None:
+            self._keys_cache = set(self.committed_keys())
+        done = set(self._keys_cache)
         fresh: list[RecordOutcome] = []
         for o in outcomes:
             if o.key not in done:
@@ -260,6 +268,7 @@ class SweepGroup:
         for name, arr in arrays.items():
             arr[start:stop] = self._column(name, arr, fresh)
         self._commit(stop)
+        self._keys_cache = done
         return len(fresh)
 
     def _column(self, name: str, arr: zarr.Array, outcomes: list[RecordOutcome]) -> np.ndarray:
@@ -291,11 +300,9 @@ class SweepGroup:
         # One atomic write of the group's zarr.json: the commit point of the flush.
         self._g.attrs["wectune_sweep"] = meta
         self.meta = meta
-        # labels and static coordinates already checked (read once, not per record)
-        self._known: dict[str, np.ndarray] = {}
-        self._array_names: set[str] | None = None
-        self._capacity_cache: int | None = None
-        self._arrays_cache: dict[str, zarr.Array] | None = None
+        # The caches of array names, capacity and coordinates stay valid: this object is the
+        # store's only writer and made every change to them itself. Re-reading them after
+        # each commit cost a third of a flush.
 
     # -- reading as xarray -----------------------------------------------------------------
     def to_dataset(self, store_path: str | os.PathLike, *, only_ok: bool = False) -> xr.Dataset:
