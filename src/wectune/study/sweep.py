@@ -409,12 +409,10 @@ def dask_client(scheduler: str | None, n_workers: int) -> Iterator[Any]:
     # dask's nanny also exports MALLOC_TRIM_THRESHOLD_=65536 to its workers. Setting that
     # switches off glibc's adaptive mmap threshold, so every array above 128 KiB (a
     # simulation's 18,000-step series) is mmapped and page-faulted afresh: measured +12 % per
-    # record (29.5 vs 26.2 ms). The workers keep the nanny's one-thread BLAS settings.
-    environ = {key: value for key, value in
-               dask.config.get("distributed.nanny.pre-spawn-environ", default={}).items()
-               if key != "MALLOC_TRIM_THRESHOLD_"}
+    # record (29.5 vs 26.2 ms). None unsets it (dask's documented override); the workers keep
+    # the nanny's one-thread BLAS settings.
     with dask.config.set({"distributed.worker.profile.enabled": False,
-                          "distributed.nanny.pre-spawn-environ": environ}):
+                          "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
     try:
