@@ -147,10 +147,8 @@ def _fft_grid_is_meant_to_leave_the_database():
         yield
 
 
-def _spectra(record, db) -> dict[str, tuple]:
-    from wectune.waves.spectra import spectrum
-
-    sp = spectrum(record, db)
+def _spectra(sp: xr.Dataset) -> dict[str, tuple]:
+    """The record's wave and force spectra on the study's fixed ω grid (for the figures)."""
     omega = sp["omega"].values
     out = {}
     for src, dst in (("wave_density", "wave_spectrum"), ("force_density", "force_spectrum")):
@@ -196,13 +194,14 @@ def run_record(record, cfg: StudyConfig, db, rss, *, label: str | None = None,
     from wectune.control import pto_gains
     from wectune.sim import prepare_force, simulate
     from wectune.waves import excitation_force
-    from wectune.waves.spectra import sea_state_statistics
+    from wectune.waves.spectra import spectrum, spectrum_statistics
 
     label = label or default_label(record.source)
     with _fft_grid_is_meant_to_leave_the_database():
-        stats = sea_state_statistics(record, db)
+        sp = spectrum(record, db)            # one Welch estimate for statistics and figures
+        stats = spectrum_statistics(sp)
         fe = excitation_force(record, db)
-        spectra = _spectra(record, db)
+        spectra = _spectra(sp)
     duration = float(record.duration_s)
     mean_after = min(cfg.mean_after_s, 0.5 * duration)
     estimates = {e.name: _estimate(e, fe, record.dt_s, stats, mean_after)

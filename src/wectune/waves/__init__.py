@@ -10,6 +10,7 @@ from wectune.waves.qc import DEFAULT_QC, QCSettings
 from wectune.waves.record import QualityEntry, QualityLog, SeaRecord
 from wectune.waves.specs import load_record
 from wectune.waves.spectra import (DEFAULT_WELCH, WelchSettings, sea_state_statistics, spectrum,
+                                   spectrum_statistics,
                                    statistics_from_density, welch_spectrum)
 from wectune.waves.synthetic import (bimodal_density, jonswap_density, pierson_moskowitz_density,
                                      realise, regular_wave, two_wave)
@@ -18,7 +19,7 @@ __all__ = [
     "BUILTIN_NAMES", "PAPER_TABLE", "builtin", "standin",
     "excitation_force", "excitation_force_array", "resample",
     "DEFAULT_QC", "QCSettings", "QualityEntry", "QualityLog", "SeaRecord", "load_record",
-    "DEFAULT_WELCH", "WelchSettings", "sea_state_statistics", "spectrum",
+    "DEFAULT_WELCH", "WelchSettings", "sea_state_statistics", "spectrum", "spectrum_statistics",
     "statistics_from_density", "welch_spectrum",
     "bimodal_density", "jonswap_density", "pierson_moskowitz_density", "realise",
     "regular_wave", "two_wave",

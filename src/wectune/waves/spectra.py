@@ -224,9 +224,20 @@ def spectrum(rec: SeaRecord, db=None, settings: WelchSettings = DEFAULT_WELCH) -
     return ds
 
 
+def _statistics(omega: np.ndarray, wave: np.ndarray, force: np.ndarray | None,
+                settings: WelchSettings) -> dict:
+    stats = statistics_from_density(omega, wave, settings)
+    out = {k: stats[k] for k in ("Hs_m", "omega_p", "omega_e", "omega_1", "wave_power_W_per_m")}
+    if force is not None:
+        fs = statistics_from_density(omega, force, settings)
+        out["force_omega_e"] = fs["omega_e"]
+        out["force_omega_1"] = fs["omega_1"]
+    return out
+
+
 def sea_state_statistics(rec: SeaRecord, db=None, settings: WelchSettings = DEFAULT_WELCH
                          ) -> dict:
-    """Spectral statistics of a record (DESIGN §2), and of its excitation force if ``db``.
+    """Spectral statistics of a record, and of its excitation force if ``db``.
 
     Returns
     -------
@@ -235,10 +246,15 @@ def sea_state_statistics(rec: SeaRecord, db=None, settings: WelchSettings = DEFA
         database also ``force_omega_e`` and ``force_omega_1`` (rad/s) of |He|²S.
     """
     omega, s = welch_spectrum(rec.elevation_m, rec.fs_hz, settings)
-    wave = statistics_from_density(omega, s, settings)
-    out = {k: wave[k] for k in ("Hs_m", "omega_p", "omega_e", "omega_1", "wave_power_W_per_m")}
-    if db is not None:
-        fs = statistics_from_density(omega, force_density(omega, s, db), settings)
-        out["force_omega_e"] = fs["omega_e"]
-        out["force_omega_1"] = fs["omega_1"]
-    return out
+    return _statistics(omega, s, None if db is None else force_density(omega, s, db), settings)
+
+
+def spectrum_statistics(sp: xr.Dataset, settings: WelchSettings = DEFAULT_WELCH) -> dict:
+    """The statistics of :func:`sea_state_statistics` from a :func:`spectrum` Dataset.
+
+    For callers that need both the spectrum and its statistics: the Welch estimate is then
+    made once. ``settings`` must be those the spectrum was made with (they set the band of
+    the moments); the force statistics are given when the spectrum has ``force_density``.
+    """
+    force = sp["force_density"].values if "force_density" in sp else None
+    return _statistics(sp["omega"].values, sp["wave_density"].values, force, settings)
