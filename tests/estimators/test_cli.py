@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 
-import pytest
 
 from wectune.cli import main
 from wectune.cli.estimate_cmd import parse_param
@@ -24,9 +23,6 @@ def test_bad_param_exits_2(capsys):
 
 
 def test_estimate_json_on_builtin_two_wave(capsys, tmp_path):
-    import wectune.waves
-    if not hasattr(wectune.waves, "load_record"):
-        pytest.skip("wectune.waves.load_record not available in this tree")
     out = tmp_path / "ekf.nc"
     code = main(["estimate", "builtin:two-wave", "--method", "ekf", "--json", "--out", str(out)])
     assert code == 0

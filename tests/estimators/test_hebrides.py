@@ -14,8 +14,6 @@ from wectune.estimators import make_estimator
 @pytest.mark.slow
 def test_every_hebrides_record(hebrides_dir):
     import wectune.waves as waves
-    if not hasattr(waves, "load_record"):
-        pytest.skip("wectune.waves.load_record not available in this tree")
     from wectune.hydro import load_database
 
     db = load_database()
