@@ -123,6 +123,23 @@ _POW, _COUNT, _NCLAMP = 0, 1, 2
 
 
 @njit(cache=True)
+def _congruence(T, P, M):  # pragma: no cover - compiled
+    """P ← T P Tᵀ for 3×3 arrays (M is scratch); the order of the sums is fixed."""
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for m in range(3):
+                acc += T[i, m] * P[m, j]
+            M[i, j] = acc
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for m in range(3):
+                acc += M[i, m] * T[j, m]
+            P[i, j] = acc
+
+
+@njit(cache=True)
 def _normalise(y, dt, scale, tau, aux):
     """Unit-amplitude sample: fixed scale, or causal running √(2·mean y²). Returns (yn, amp)."""
     if scale > 0.0:
@@ -164,18 +181,10 @@ def ekf_kernel(y, dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux,
         for i in range(3):
             for j in range(3):
                 T[i, j] = (1.0 if i == j else 0.0) - (K[i] if j == 0 else 0.0)
+        _congruence(T, P, M)
         for i in range(3):
             for j in range(3):
-                acc = 0.0
-                for m in range(3):
-                    acc += T[i, m] * P[m, j]
-                M[i, j] = acc
-        for i in range(3):
-            for j in range(3):
-                acc = 0.0
-                for m in range(3):
-                    acc += M[i, m] * T[j, m]
-                P[i, j] = acc + K[i] * R * K[j]
+                P[i, j] += K[i] * R * K[j]
         if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2])):
             return k
         if x[2] < omega_lo:
@@ -203,18 +212,10 @@ def ekf_kernel(y, dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux,
         T[2, 0] = 0.0
         T[2, 1] = 0.0
         T[2, 2] = 1.0
+        _congruence(T, P, M)
         for i in range(3):
             for j in range(3):
-                acc = 0.0
-                for m in range(3):
-                    acc += T[i, m] * P[m, j]
-                M[i, j] = acc
-        for i in range(3):
-            for j in range(3):
-                acc = 0.0
-                for m in range(3):
-                    acc += M[i, m] * T[j, m]
-                P[i, j] = acc + Q[i, j]
+                P[i, j] += Q[i, j]
         # keep P exactly symmetric against round-off
         for i in range(3):
             for j in range(i + 1, 3):
