@@ -83,14 +83,7 @@ def _hydro(
         task = bar.add_task("bem", total=2 * n_omega + 1)
         db = compute_database(spec, grid,
                               progress=lambda done, total: bar.update(task, completed=done))
-    db.save(output)
-    summary = db.summary()
-    summary["source"] = str(output)
-    if json_out:
-        print_json(summary)
-    else:
-        typer.echo(f"wrote {output}: natural frequency {summary['natural_frequency_rad_s']:.4f} "
-                   f"rad/s, {n_omega} frequencies {omega_min:g}..{omega_max:g} rad/s", err=True)
+    _save_and_report(db, output, json_out)
 
 
 def _info(
@@ -136,6 +129,12 @@ def _hydro_wamit(
                       g_m_s2=g, length_scale_m=length_scale, water_depth_m=water_depth,
                       wave_direction_deg=wave_direction,
                       period_column="omega" if omega_first else "period")
+    _save_and_report(db, output, json_out)
+
+
+def _save_and_report(db, output: Path, json_out: bool) -> None:
+    """Write the database (atomically) and print its summary: JSON on stdout or one line on
+    stderr."""
     db.save(output)
     summary = db.summary()
     summary["source"] = str(output)
@@ -143,7 +142,8 @@ def _hydro_wamit(
         print_json(summary)
     else:
         typer.echo(f"wrote {output}: natural frequency {summary['natural_frequency_rad_s']:.4f} "
-                   f"rad/s, {summary['n_omega']} frequencies", err=True)
+                   f"rad/s, {summary['n_omega']} frequencies {summary['omega_min']:g}.."
+                   f"{summary['omega_max']:g} rad/s", err=True)
 
 
 def register(app: typer.Typer) -> None:
