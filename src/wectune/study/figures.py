@@ -291,8 +291,8 @@ FIGURE_FILES = {
 }
 
 FIGURE_CAPTIONS = {
-    "wave_spectra": "Wave spectra of the sea states.",
-    "force_spectra": "Excitation force spectra of the sea states.",
+    "wave_spectra": "Wave spectra of the sea states (Welch; the two-wave case, two lines, is left out).",
+    "force_spectra": "Excitation force spectra |He(ω)|² S(ω) of the sea states.",
     "two_wave": "Two-wave case: frequency estimated by the EKF and FLL (left) and the Hilbert "
                 "spectrum of the dominant IMF (right).",
     "estimates": "Frequency estimated by the EKF, FLL and HHT (top) and the Hilbert spectrum "
@@ -343,9 +343,12 @@ def make_figures(ds: xr.Dataset, spectra: dict[str, xr.Dataset],
     rc_cases = [k for k in (view.unconstrained, view.constrained) if k is not None]
     chosen = {k: v for k, v in details.items() if k != two_wave}
     f = {k: folder / v for k, v in FIGURE_FILES.items()}
+    # The two-wave case is two spectral lines whose Welch peaks dwarf every sea state's
+    # density: the spectra figures show the sea states (as the paper's do) when there are any.
+    lines = (two_wave,) if any(k != two_wave for k in spectra) else ()
     jobs = {
-        "wave_spectra": (spectra_figure, spectra, "wave_spectrum", f["wave_spectra"]),
-        "force_spectra": (spectra_figure, spectra, "force_spectrum", f["force_spectra"]),
+        "wave_spectra": (spectra_figure, spectra, "wave_spectrum", f["wave_spectra"], lines),
+        "force_spectra": (spectra_figure, spectra, "force_spectrum", f["force_spectra"], lines),
         "two_wave": (two_wave_figure, ds, details.get(two_wave), f["two_wave"]),
         "estimates": (estimates_figure, ds, chosen, f["estimates"]),
         "cwr_pc": (cwr_pc_figure, ds, seas, constrained, f["cwr_pc"]),
