@@ -291,7 +291,8 @@ FIGURE_FILES = {
 }
 
 FIGURE_CAPTIONS = {
-    "wave_spectra": "Wave spectra of the sea states (Welch; the two-wave case, two lines, is left out).",
+    "wave_spectra": "Wave spectra of the sea states (Welch; the two-wave case, two lines, is "
+                    "left out).",
     "force_spectra": "Excitation force spectra |He(ω)|² S(ω) of the sea states.",
     "two_wave": "Two-wave case: frequency estimated by the EKF and FLL (left) and the Hilbert "
                 "spectrum of the dominant IMF (right).",
