@@ -20,3 +20,16 @@ def test_records_json_and_errors(capsys, hebrides_dir):
     assert main(["spectrum", "/no/such/file.raw"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("wectune: error: /no/such/file.raw") and "Traceback" not in err
+
+
+def test_spectrum_water_depth_option(capsys):
+    assert main(["spectrum", "builtin:S1", "--json"]) == 0
+    deep = json.loads(capsys.readouterr().out)
+    assert main(["spectrum", "builtin:S1", "--json", "--water-depth", "20"]) == 0
+    shallow = json.loads(capsys.readouterr().out)
+    assert deep["water_depth_m"] is None and shallow["water_depth_m"] == 20.0
+    assert shallow["wave_power_W_per_m"] > deep["wave_power_W_per_m"]
+    assert shallow["Hs_m"] == deep["Hs_m"]
+    assert main(["spectrum", "builtin:S1", "--water-depth", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "water_depth_m" in err and "Traceback" not in err

@@ -9,19 +9,20 @@ from wectune.cli._common import print_json
 from wectune.errors import WectuneError
 
 
-def _spectrum(record: str, hydro: Optional[str], as_json: bool) -> None:
+def _spectrum(record: str, hydro: Optional[str], as_json: bool,
+              water_depth_m: Optional[float]) -> None:
+    from wectune.hydro import load_database
     from wectune.waves import load_record, sea_state_statistics
 
     rec = load_record(record)
-    db = None
-    from wectune.hydro import load_database
-
     db = load_database(hydro) if hydro else load_database()
-    stats = sea_state_statistics(rec, db)
+    depth = float("inf") if water_depth_m is None else water_depth_m
+    stats = sea_state_statistics(rec, db, water_depth_m=depth)
     payload = {"record": rec.source, "fs_hz": rec.fs_hz, "duration_s": rec.duration_s,
                "n_samples": rec.n_samples,
                "start_time": None if rec.start_time is None else str(rec.start_time)}
     payload.update({k: float(v) for k, v in stats.items()})
+    payload["water_depth_m"] = water_depth_m  # null: deep water
     payload["quality"] = rec.quality.as_list()
     if as_json:
         print_json(payload)
@@ -71,9 +72,12 @@ def register(app: typer.Typer) -> None:
         hydro: Optional[str] = typer.Option(None, "--hydro", help="hydrodynamic database "
                                             "(netCDF); default: the shipped one"),
         as_json: bool = typer.Option(False, "--json", help="print JSON"),
+        water_depth: Optional[float] = typer.Option(
+            None, "--water-depth", help="water depth for the wave power, m (default: deep "
+            "water)"),
     ) -> None:
         """Spectral statistics of a record and of its excitation force."""
-        _spectrum(record, hydro, as_json)
+        _spectrum(record, hydro, as_json, water_depth)
 
     @app.command("records")
     def records_cmd(

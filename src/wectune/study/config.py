@@ -136,6 +136,8 @@ class StudyConfig:
         Relative kernel-fit tolerance of the radiation state-space.
     mean_after_s : float
         Estimates before this time are left out of the mean estimated frequency, s.
+    water_depth_m : float or None
+        Water depth for the wave power Pζ (and so the CWR), m; None: deep water.
     records, estimators, controllers, constraints, outputs
         The study's axes and outputs.
     source : str
@@ -153,6 +155,7 @@ class StudyConfig:
     constraints: tuple[ConstraintSpec, ...]
     outputs: OutputsSpec
     source: str = "default"
+    water_depth_m: float | None = None
 
     def to_dict(self) -> dict:
         """Plain-data form (JSON-able; ``fmax_N`` None for unconstrained)."""
@@ -278,6 +281,8 @@ def _parse_study(table: dict, origin: str) -> dict:
         "database": c.get("database", str, SHIPPED_DATABASE),
         "radiation_rel_tol": c.positive("radiation_rel_tol", 0.01, upper=0.5),
         "mean_after_s": c.get("mean_after_s", float, 60.0),
+        # absent: deep water (TOML has no null)
+        "water_depth_m": c.positive("water_depth_m") if "water_depth_m" in table else None,
     }
     if not math.isfinite(out["mean_after_s"]) or out["mean_after_s"] < 0:
         raise c.error("mean_after_s", f"must be >= 0 s, got {out['mean_after_s']!r}")

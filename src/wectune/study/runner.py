@@ -199,7 +199,8 @@ def run_record(record, cfg: StudyConfig, db, rss, *, label: str | None = None,
     label = label or default_label(record.source)
     with _fft_grid_is_meant_to_leave_the_database():
         sp = spectrum(record, db)            # one Welch estimate for statistics and figures
-        stats = spectrum_statistics(sp)
+        depth = math.inf if cfg.water_depth_m is None else cfg.water_depth_m
+        stats = spectrum_statistics(sp, water_depth_m=depth)
         fe = excitation_force(record, db)
         spectra = _spectra(sp)
     duration = float(record.duration_s)

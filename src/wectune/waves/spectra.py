@@ -19,7 +19,8 @@ Spectrum estimate (defaults, all configurable through :class:`WelchSettings`):
   segments).
 
 Statistics: Hs = 4√m0, ωe = m0/m₋₁ (energy frequency), ω1 = m1/m0 (mean centroid frequency),
-wave power per metre of crest in deep water Pζ = ρg²m₋₁/2.
+wave power per metre of crest in deep water Pζ = ρg²m₋₁/2 (finite depth:
+P = ρg∫cg S dω with the linear-wave group velocity).
 """
 from __future__ import annotations
 
@@ -153,18 +154,92 @@ def peak_frequency(omega_rad_s: np.ndarray, density: np.ndarray) -> float:
     return float(omega_rad_s[k] + shift * (omega_rad_s[1] - omega_rad_s[0]))
 
 
+def wavenumber_rad_m(omega_rad_s, water_depth_m: float = np.inf,
+                     g_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
+    """Wavenumber k of linear waves from the dispersion relation ω² = g k tanh(k h), rad/m.
+
+    Deep water (``water_depth_m = inf``): k = ω²/g. Finite depth: Newton iterations on
+    f(k) = g k tanh(kh) − ω², started from the larger of the deep- and shallow-water values,
+    which is never below the root since tanh(kh) ≤ min(1, kh). The residual is checked.
+    """
+    w = np.asarray(omega_rad_s, dtype=float)
+    if np.any(w <= 0.0):
+        raise ParameterError("wavenumber needs frequencies > 0 rad/s")
+    deep = w * w / g_m_s2
+    if np.isinf(water_depth_m):
+        return deep
+    h = _check_depth(water_depth_m)
+    k = np.maximum(deep, w / np.sqrt(g_m_s2 * h))
+    for _ in range(50):
+        th = np.tanh(k * h)
+        f = g_m_s2 * k * th - w * w
+        df = g_m_s2 * (th + k * h * (1.0 - th * th))
+        step = f / df
+        k = k - step
+        if np.all(np.abs(step) <= 1e-14 * k):
+            break
+    residual = np.abs(g_m_s2 * k * np.tanh(k * h) - w * w) / (w * w)
+    if not np.all(residual < 1e-9):
+        raise ParameterError(f"dispersion relation did not converge for water depth {h} m "
+                             f"(relative residual {float(np.max(residual)):.1e})")
+    return k
+
+
+def group_velocity_m_s(omega_rad_s, water_depth_m: float = np.inf,
+                       g_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
+    """Group velocity of linear waves, m/s: g/(2ω) in deep water, otherwise
+    cg = (ω/k)·½·(1 + 2kh / sinh 2kh)."""
+    w = np.asarray(omega_rad_s, dtype=float)
+    k = wavenumber_rad_m(w, water_depth_m, g_m_s2)
+    if np.isinf(water_depth_m):
+        return g_m_s2 / (2.0 * w)
+    two_kh = 2.0 * k * water_depth_m
+    # 2kh/sinh(2kh) underflows gracefully to 0 for deep components
+    ratio = np.where(two_kh < 700.0, two_kh / np.sinh(np.minimum(two_kh, 700.0)), 0.0)
+    return 0.5 * (w / k) * (1.0 + ratio)
+
+
+def _check_depth(water_depth_m: float) -> float:
+    h = float(water_depth_m)
+    if not (h > 0.0):
+        raise ParameterError(f"water_depth_m must be > 0 m (or inf for deep water), got "
+                             f"{water_depth_m!r}")
+    return h
+
+
+def wave_power_from_density(omega_rad_s: np.ndarray, density: np.ndarray,
+                            water_depth_m: float = np.inf,
+                            rho_kg_m3: float = RHO_SEAWATER_KG_M3,
+                            g_m_s2: float = GRAVITY_M_S2) -> float:
+    """Wave power per metre of crest P = ρ g ∫ cg(ω) S(ω) dω, W/m.
+
+    In deep water cg = g/(2ω) and this is ρg²m₋₁/2 (the reference study's formula, with the
+    g it drops restored).
+    """
+    if np.isinf(water_depth_m):
+        return 0.5 * rho_kg_m3 * g_m_s2 ** 2 * spectral_moment(omega_rad_s, density, -1)
+    cg = group_velocity_m_s(omega_rad_s, water_depth_m, g_m_s2)
+    d_omega = omega_rad_s[1] - omega_rad_s[0]
+    return float(rho_kg_m3 * g_m_s2 * np.sum(cg * density) * d_omega)
+
+
 def statistics_from_density(omega_rad_s: np.ndarray, density: np.ndarray,
                             settings: WelchSettings = DEFAULT_WELCH,
                             rho_kg_m3: float = RHO_SEAWATER_KG_M3,
-                            g_m_s2: float = GRAVITY_M_S2) -> dict:
+                            g_m_s2: float = GRAVITY_M_S2,
+                            water_depth_m: float = np.inf) -> dict:
     """Hs, ωp, ωe, ω1, wave power of a one-sided spectrum S(ω) (m²·s/rad).
+
+    ``water_depth_m`` (m, default deep water) sets the group velocity of the wave power.
 
     Returns
     -------
     dict
-        ``Hs_m``, ``omega_p``, ``omega_e``, ``omega_1`` (rad/s), ``wave_power_W_per_m``
-        (deep water), ``m0_m2``, ``m_minus1``, ``m1``.
+        ``Hs_m``, ``omega_p``, ``omega_e``, ``omega_1`` (rad/s), ``wave_power_W_per_m``,
+        ``m0_m2``, ``m_minus1``, ``m1``.
     """
+    if not np.isinf(water_depth_m):
+        _check_depth(water_depth_m)
     mask = _band_mask(omega_rad_s, settings)
     w, s = omega_rad_s[mask], density[mask]
     m0 = spectral_moment(w, s, 0)
@@ -177,7 +252,9 @@ def statistics_from_density(omega_rad_s: np.ndarray, density: np.ndarray,
         "omega_p": peak_frequency(w, s),
         "omega_e": m0 / m_1,
         "omega_1": m1 / m0,
-        "wave_power_W_per_m": 0.5 * rho_kg_m3 * g_m_s2 ** 2 * m_1,
+        "wave_power_W_per_m": (0.5 * rho_kg_m3 * g_m_s2 ** 2 * m_1 if np.isinf(water_depth_m)
+                               else wave_power_from_density(w, s, water_depth_m, rho_kg_m3,
+                                                            g_m_s2)),
         "m0_m2": m0,
         "m_minus1": m_1,
         "m1": m1,
@@ -225,8 +302,8 @@ def spectrum(rec: SeaRecord, db=None, settings: WelchSettings = DEFAULT_WELCH) -
 
 
 def _statistics(omega: np.ndarray, wave: np.ndarray, force: np.ndarray | None,
-                settings: WelchSettings) -> dict:
-    stats = statistics_from_density(omega, wave, settings)
+                settings: WelchSettings, water_depth_m: float = np.inf) -> dict:
+    stats = statistics_from_density(omega, wave, settings, water_depth_m=water_depth_m)
     out = {k: stats[k] for k in ("Hs_m", "omega_p", "omega_e", "omega_1", "wave_power_W_per_m")}
     if force is not None:
         fs = statistics_from_density(omega, force, settings)
@@ -235,9 +312,12 @@ def _statistics(omega: np.ndarray, wave: np.ndarray, force: np.ndarray | None,
     return out
 
 
-def sea_state_statistics(rec: SeaRecord, db=None, settings: WelchSettings = DEFAULT_WELCH
-                         ) -> dict:
+def sea_state_statistics(rec: SeaRecord, db=None, settings: WelchSettings = DEFAULT_WELCH,
+                         water_depth_m: float = np.inf) -> dict:
     """Spectral statistics of a record, and of its excitation force if ``db``.
+
+    ``water_depth_m`` (m) is the depth for the wave power's group velocity (default deep
+    water, as in the reference study).
 
     Returns
     -------
@@ -246,10 +326,12 @@ def sea_state_statistics(rec: SeaRecord, db=None, settings: WelchSettings = DEFA
         database also ``force_omega_e`` and ``force_omega_1`` (rad/s) of |He|²S.
     """
     omega, s = welch_spectrum(rec.elevation_m, rec.fs_hz, settings)
-    return _statistics(omega, s, None if db is None else force_density(omega, s, db), settings)
+    return _statistics(omega, s, None if db is None else force_density(omega, s, db), settings,
+                       water_depth_m)
 
 
-def spectrum_statistics(sp: xr.Dataset, settings: WelchSettings = DEFAULT_WELCH) -> dict:
+def spectrum_statistics(sp: xr.Dataset, settings: WelchSettings = DEFAULT_WELCH,
+                        water_depth_m: float = np.inf) -> dict:
     """The statistics of :func:`sea_state_statistics` from a :func:`spectrum` Dataset.
 
     For callers that need both the spectrum and its statistics: the Welch estimate is then
@@ -257,4 +339,5 @@ def spectrum_statistics(sp: xr.Dataset, settings: WelchSettings = DEFAULT_WELCH)
     the moments); the force statistics are given when the spectrum has ``force_density``.
     """
     force = sp["force_density"].values if "force_density" in sp else None
-    return _statistics(sp["omega"].values, sp["wave_density"].values, force, settings)
+    return _statistics(sp["omega"].values, sp["wave_density"].values, force, settings,
+                       water_depth_m)
