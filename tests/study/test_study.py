@@ -225,3 +225,18 @@ def test_ctrl_c_leaves_no_corrupt_output(tmp_path):
     assert proc.returncode != 0, err
     assert not out.exists()
     assert not list(tmp_path.glob(".out.partial-*")), "staging folder left behind"
+
+
+def test_records_option_takes_several_values(tmp_path, capsys):
+    """`--records a b c` (what a shell glob expands to): every value is a record."""
+    out = tmp_path / "out"
+    args = ["study", "--records", "builtin:S1", "builtin:S4", "--out", str(out), "--json",
+            "--jobs", "1", "--no-cache", "--no-progress"]
+    assert main(args) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert sorted(payload["sea_states"]) == ["S1", "S4"]
+    # a stray argument without --records is a usage error, not a silently ignored record
+    assert main(["study", "builtin:S1", "--out", str(tmp_path / "other")]) == 2
+    err = capsys.readouterr().err
+    assert "unexpected argument 'builtin:S1'" in err and "Traceback" not in err
+    assert not (tmp_path / "other").exists()

@@ -10,15 +10,17 @@ from wectune.cli._common import fail, print_json
 
 
 def _study(
-    config: Optional[Path] = typer.Argument(
-        None, help="Study configuration (TOML). Default: the shipped reference study."),
+    inputs: Optional[List[str]] = typer.Argument(
+        None, metavar="[CONFIG.toml] [RECORD...]",
+        help="Study configuration (TOML; default: the shipped reference study). Further "
+             "arguments are records, as with --records (so `--records data/*.raw` works)."),
     out: Path = typer.Option(Path("study-output"), "--out", "-o",
                              help="Output folder. If it already holds results, the run goes "
                                   "to a new folder beside it (see --overwrite)."),
     records: Optional[List[str]] = typer.Option(
-        None, "--records", help="Run on these records instead of the configuration's: a "
-                                "file, a folder, a quoted glob or a builtin spec (repeat the "
-                                "option for several)."),
+        None, "--records", help="Run on these records instead of the configuration's: "
+                                "files, folders, quoted globs or builtin specs (several may "
+                                "follow the option)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j",
                                        help="Worker processes (default: all cores)."),
     json_out: bool = typer.Option(False, "--json",
@@ -38,9 +40,18 @@ def _study(
     CSV tables, figures and a self-contained report.html."""
     from wectune.study.config import default_config, default_config_text, load_config
 
+    config, extra = _split_inputs(inputs or [])
     if init:
-        _init(config or Path("study.toml"))
+        names = ([str(config)] if config else []) + extra
+        if len(names) > 1:
+            fail(f"--init takes one file name, got {names}")
+        _init(Path(names[0]) if names else Path("study.toml"))
         return
+    if extra:
+        if not records:
+            fail(f"unexpected argument {extra[0]!r}: give records with --records, and the "
+                 "configuration as a .toml file")
+        records = list(records) + extra
     if jobs is not None and jobs < 1:
         fail(f"--jobs must be >= 1, got {jobs}")
     if config is None:
@@ -68,6 +79,13 @@ def _study(
     typer.echo(f"study written to {result.folder} in {result.elapsed_s:.1f} s")
     typer.echo(f"report: {result.paths.get('report', '(not written)')}")
     typer.echo(f"claims: {verdicts}")
+
+
+def _split_inputs(inputs: list[str]) -> tuple[Path | None, list[str]]:
+    """The configuration (the first argument, if it is a .toml file) and the other arguments."""
+    if inputs and inputs[0].lower().endswith(".toml"):
+        return Path(inputs[0]), list(inputs[1:])
+    return None, list(inputs)
 
 
 def _read(path: Path) -> str:
