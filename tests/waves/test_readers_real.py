@@ -53,6 +53,20 @@ def test_hebrides_hs_within_2_percent_of_4_std(hebrides):
         assert 2.5 < r["hs"] < 4.0
 
 
+def test_hebrides_plain_welch_m0_is_close_to_the_variance(hebrides):
+    """The default spectrum is scaled so that m0 is the record's variance (which makes the
+    test above hold by construction). The plain Welch level, without that scaling, differs
+    by the Hann taper's under-weighting of the record's two end half-segments: measured
+    −4.2 … +4.5 % in Hs on these records; asserted within 6 %, and unbiased on average."""
+    from wectune.waves import WelchSettings, sea_state_statistics
+
+    plain = WelchSettings(preserve_variance=False)
+    ratios = np.array([sea_state_statistics(r["rec"], settings=plain)["Hs_m"] / r["std4"]
+                       for r in hebrides])
+    assert np.all(np.abs(ratios - 1) < 0.06)
+    assert abs(ratios.mean() - 1) < 0.01
+
+
 def test_hebrides_agrees_with_buoy_summaries(hebrides):
     """The buoy's on-board .his Hm0/Tz come from its own processing window (not the raw file's
     exact 30 min, and a different spectral estimate), so single records scatter; the day
