@@ -189,3 +189,23 @@ def test_not_a_store(tmp_path):
         SweepStore(tmp_path / "plain", create=False)
     with pytest.raises(DataError, match="no such sweep store"):
         SweepStore(tmp_path / "missing.zarr", create=False)
+
+
+def test_leftover_temporary_files_of_a_killed_write_are_removed(tmp_path):
+    """A writer killed mid-write leaves zarr's ``*.partial`` scratch files: opening the store
+    for writing removes them (zarr would warn about them on every listing)."""
+    import warnings
+
+    from wectune.study.sweep_store import SweepStore
+
+    path = tmp_path / "s.zarr"
+    SweepStore(path)
+    stray = path / "zarr.0123456789abcdef0123456789abcdef.partial"
+    stray.write_bytes(b"half a chunk")
+    SweepStore(path, read_only=True)          # a reader changes nothing
+    assert stray.exists()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        store = SweepStore(path)
+        store.groups()
+    assert not stray.exists()

@@ -24,7 +24,9 @@ count. Readers never see a partly written record, and a record is committed at m
 from __future__ import annotations
 
 import json
+import logging
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,6 +36,16 @@ import xarray as xr
 import zarr
 
 from wectune.errors import ConfigError, DataError
+
+log = logging.getLogger(__name__)
+
+# While the client writes, zarr's own scratch files (``<name>.<uuid>.partial``, renamed into
+# place when complete) are visible to anyone listing the store — ``--summary`` on a running
+# sweep, say — and zarr warns about each. They are never part of the store; the warning says
+# nothing the user can act on. Only that message is silenced (zarr lists in its own thread,
+# so a local catch_warnings would not reach it).
+warnings.filterwarnings("ignore", message=r"Object at .*\.partial is not recognized as a "
+                        r"component of a Zarr hierarchy", category=UserWarning)
 
 #: Version of the store layout written here.
 STORE_FORMAT = 1
@@ -364,6 +376,8 @@ class SweepStore:
             self._root = zarr.open_group(str(self.path), mode="w", zarr_format=3)
             self._root.attrs["wectune_sweep_store"] = STORE_FORMAT
             return
+        if not read_only:
+            self._remove_interrupted_writes()
         try:
             self._root = zarr.open_group(str(self.path), mode="r" if read_only else "r+",
                                          zarr_format=3)
@@ -375,6 +389,22 @@ class SweepStore:
         if int(fmt) != STORE_FORMAT:
             raise DataError(f"{self.path}: sweep store format {fmt}, this wectune reads "
                             f"{STORE_FORMAT}")
+
+    def _remove_interrupted_writes(self) -> None:
+        """Delete the temporary files of writes that a kill interrupted.
+
+        Zarr writes every chunk and metadata file to ``<name>.<uuid>.partial`` and renames it
+        into place, so a killed writer can leave such files behind. They were never part of
+        the store (the commit protocol above ignores unfinished data anyway); left in place,
+        zarr warns about them on every listing. The client is the store's only writer, so
+        none can be in progress while it opens the store.
+        """
+        leftovers = [p for p in self.path.rglob("*.partial") if p.is_file()]
+        for p in leftovers:
+            p.unlink(missing_ok=True)
+        if leftovers:
+            log.info("%s: removed %d temporary file(s) of an interrupted write", self.path,
+                     len(leftovers))
 
     def groups(self) -> list[SweepGroup]:
         """All configuration groups, by name."""
