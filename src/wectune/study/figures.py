@@ -240,16 +240,7 @@ def timeseries_figure(ds: xr.Dataset, details: dict[str, xr.Dataset],
         keep = (t >= t0) & (t <= t0 + length)
         if not keep.any():
             keep = t <= t[0] + length
-        for i, (name, scale, ylabel) in enumerate(rows):
-            ax = axes[i, j]
-            for est in d["estimator"].values:
-                ax.plot(t[keep], d[name].sel(estimator=est).values[keep] / scale, lw=0.9,
-                        label=str(est), **_style(ds, str(est)))
-            ax.set_ylabel(ylabel)
-            ax.grid(alpha=0.3)
-        axes[0, j].set_title(f"{label}: {d.attrs.get('combination', '')}")
-        axes[0, j].legend(fontsize="small")
-        axes[-1, j].set_xlabel("time (s)")
+        _estimator_column(axes[:, j], ds, d, label, rows, keep, lw=0.9)
     return _save(fig, path)
 
 
@@ -259,22 +250,28 @@ def energy_figure(ds: xr.Dataset, details: dict[str, xr.Dataset], path: Path) ->
     if not labels:
         return None
     fig, axes = _figure(2, len(labels), size=(5.5 * len(labels), 6.5), sharex="col")
-    rows = (("energy_absorbed_cum_J", "absorbed energy (MJ)"),
-            ("energy_reactive_cum_J", "reactive energy (MJ)"))
+    rows = (("energy_absorbed_cum_J", 1e6, "absorbed energy (MJ)"),
+            ("energy_reactive_cum_J", 1e6, "reactive energy (MJ)"))
     for j, label in enumerate(labels):
         d = details[label]
-        t = d["time_sim"].values
-        for i, (name, ylabel) in enumerate(rows):
-            ax = axes[i, j]
-            for est in d["estimator"].values:
-                ax.plot(t, d[name].sel(estimator=est).values / 1e6, lw=1.0, label=str(est),
-                        **_style(ds, str(est)))
-            ax.set_ylabel(ylabel)
-            ax.grid(alpha=0.3)
-        axes[0, j].set_title(f"{label}: {d.attrs.get('combination', '')}")
-        axes[0, j].legend(fontsize="small")
-        axes[-1, j].set_xlabel("time (s)")
+        _estimator_column(axes[:, j], ds, d, label, rows, slice(None), lw=1.0)
     return _save(fig, path)
+
+
+def _estimator_column(axes, ds: xr.Dataset, d: xr.Dataset, label: str, rows, keep,
+                      lw: float) -> None:
+    """One sea state's column of time-series panels: one line per estimator in each row
+    (variable, divisor to the plotted unit, y label), samples ``keep`` of the record."""
+    t = d["time_sim"].values
+    for ax, (name, scale, ylabel) in zip(axes, rows):
+        for est in d["estimator"].values:
+            ax.plot(t[keep], d[name].sel(estimator=est).values[keep] / scale, lw=lw,
+                    label=str(est), **_style(ds, str(est)))
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    axes[0].set_title(f"{label}: {d.attrs.get('combination', '')}")
+    axes[0].legend(fontsize="small")
+    axes[-1].set_xlabel("time (s)")
 
 
 FIGURE_FILES = {
