@@ -5,7 +5,8 @@ exact first-order-hold discretisation of the linear part and an implicit, exact 
 (saturated) PTO force at each step; see :mod:`wectune.sim._kernel` and
 :mod:`wectune.sim.discretise`. :mod:`wectune.sim.reference` holds an independent
 direct-convolution integrator (scipy ``solve_ivp``) used for validation and benchmarks.
-:func:`prepare_force` puts a force on the simulation grid once for many runs.
+:func:`prepare_force` puts a force on the simulation grid once for many runs, and
+:func:`simulate_many` runs many PTO settings on one force in one vectorised pass.
 """
 from wectune.sim.simulator import (
     DEFAULT_DT_S,
@@ -14,7 +15,8 @@ from wectune.sim.simulator import (
     SimulationResult,
     prepare_force,
     simulate,
+    simulate_many,
 )
 
 __all__ = ["DEFAULT_DT_S", "DEFAULT_FMAX_N", "PreparedForce", "SimulationResult",
-           "prepare_force", "simulate"]
+           "prepare_force", "simulate", "simulate_many"]

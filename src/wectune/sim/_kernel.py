@@ -223,3 +223,187 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
     acc[ACC_N_SAT_DAMPING] = n_sat_d
     acc[ACC_N_SAT_SPRING] = n_sat_s
     return status, n_done, acc, s
+
+
+@njit(cache=True)
+def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit):
+    """Integrate R runs that share the body and the excitation force, in one pass.
+
+    Each run is integrated with exactly the arithmetic of :func:`run` (same operations in the
+    same order), so its results are bit-identical to a :func:`run` call with the same
+    inputs. The runs are laid out along the last axis and every per-step loop runs over
+    them innermost, so the compiler vectorises the state update, the unsaturated PTO solve
+    and the energy quadrature across runs (SIMD); only the rare saturated PTO solves and
+    divergences take a scalar path. This is what makes a record's 16 combinations about
+    2.5× cheaper than 16 :func:`run` calls.
+
+    Parameters
+    ----------
+    phi, g0, g1, c_rad : as for :func:`run`
+    fe : (N,) float64
+        Excitation force on the simulation grid, N.
+    hold : (N,) int64
+        Index into the gain arrays of the gain sample held at each simulation sample.
+    bp_in, sp_in : (M, R) float64
+        PTO damping (N s/m) and stiffness (N/m) of each run on the gains' own grid.
+    dt : float
+        Time step, s.
+    fmax : (R,) float64
+        Saturation of each PTO term per run, N (``inf`` for none).
+    x_limit : float
+        |x| above which a run is declared diverged, m.
+
+    Returns
+    -------
+    status : (R,) int64
+    n_done : (R,) int64
+    acc : (R, N_ACC) float64
+    state : (n, R) float64
+        As for :func:`run`, one per run. A diverged run's values are those at its divergence;
+        it is then restarted from rest (results discarded) so its numbers stay finite and do
+        not slow the others.
+    """
+    n = phi.shape[0]
+    N = fe.shape[0]
+    R = bp_in.shape[1]
+    s = np.zeros((n, R))
+    w = np.zeros((n, R))
+    u = np.empty(R)
+    q = np.zeros(R)
+    fdv = np.zeros(R)
+    fsv = np.zeros(R)
+    trouble = np.zeros(R, np.bool_)
+    active = np.ones(R, np.bool_)
+    status = np.zeros(R, np.int64)
+    n_done = np.full(R, N, np.int64)
+    state = np.zeros((n, R))
+    a = np.zeros((N_ACC, R))      # accumulators, run innermost (vectorised)
+    acc = np.zeros((R, N_ACC))
+    p_d = np.zeros(R)
+    p_s = np.zeros(R)
+    p_e = np.zeros(R)
+    p_r = np.zeros(R)
+    conv = np.zeros(R)
+    for r in range(R):
+        u[r] = fe[0]
+    dt_half = 0.5 * dt
+    gx = g1[0]
+    gv = g1[1]
+    n_active = R
+    for k in range(N - 1):
+        fe1 = fe[k + 1]
+        for i in range(n):
+            ai = g0[i]
+            bi = g1[i] * fe1
+            for r in range(R):
+                w[i, r] = ai * u[r] + bi
+        for i in range(n):
+            for j in range(n):
+                pij = phi[i, j]
+                for r in range(R):
+                    w[i, r] += pij * s[j, r]
+        h = hold[k + 1]
+        # The unsaturated root for every run (as _solve_pto's first mode, same arithmetic);
+        # runs where a term would exceed its limit are solved afterwards by _solve_pto.
+        n_trouble = 0
+        for r in range(R):
+            bp = bp_in[h, r]
+            sp = sp_in[h, r]
+            fm = fmax[r]
+            wx = w[0, r]
+            wv = w[1, r]
+            den = 1.0
+            den += bp * gv
+            rhs = 0.0
+            rhs -= bp * wv
+            den += sp * gx
+            rhs -= sp * wx
+            qq = rhs / den
+            fd_lin = -bp * (wv + gv * qq)
+            fs_lin = -sp * (wx + gx * qq)
+            tol = 1e-9 * fm
+            ok = (abs(fd_lin) <= fm + tol) & (abs(fs_lin) <= fm + tol)
+            fd = min(max(fd_lin, -fm), fm)
+            fs = min(max(fs_lin, -fm), fm)
+            fdv[r] = fd
+            fsv[r] = fs
+            q[r] = fd + fs
+            trouble[r] = not ok
+            n_trouble += 0 if ok else 1
+        if n_trouble:
+            for r in range(R):
+                if trouble[r]:
+                    qq, fd, fs = _solve_pto(w[0, r], w[1, r], gx, gv, bp_in[h, r],
+                                            sp_in[h, r], fmax[r])
+                    q[r] = qq
+                    fdv[r] = fd
+                    fsv[r] = fs
+        for i in range(n):
+            gi = g1[i]
+            for r in range(R):
+                s[i, r] = w[i, r] + gi * q[r]
+        n_bad = 0
+        for r in range(R):
+            n_bad += 0 if (abs(s[0, r]) <= x_limit and np.isfinite(s[1, r])) else 1
+        if n_bad:
+            for r in range(R):
+                if abs(s[0, r]) <= x_limit and np.isfinite(s[1, r]):
+                    continue
+                if active[r]:
+                    status[r] = STATUS_DIVERGED
+                    n_done[r] = k + 1
+                    active[r] = False
+                    n_active -= 1
+                    for m in range(N_ACC):
+                        acc[r, m] = a[m, r]
+                    for i in range(n):
+                        state[i, r] = s[i, r]
+                for i in range(n):
+                    s[i, r] = 0.0
+                q[r] = 0.0
+                fdv[r] = 0.0
+                fsv[r] = 0.0
+            if n_active == 0:
+                break
+        for r in range(R):
+            u[r] = fe1 + q[r]
+            conv[r] = 0.0
+        for i in range(2, n):
+            ci = c_rad[i]
+            for r in range(R):
+                conv[r] += ci * s[i, r]
+        for r in range(R):
+            x = s[0, r]
+            v = s[1, r]
+            fd = fdv[r]
+            fs = fsv[r]
+            p_d1 = -fd * v
+            p_s1 = -fs * v
+            p_e1 = fe1 * v
+            p_r1 = conv[r] * v
+            a[ACC_E_ABSORBED, r] += dt_half * (p_d[r] + p_d1)
+            a[ACC_E_REACTIVE, r] += dt_half * (p_s[r] + p_s1)
+            a[ACC_E_REACTIVE_GROSS, r] += dt_half * (abs(p_s[r]) + abs(p_s1))
+            a[ACC_E_EXCITATION, r] += dt_half * (p_e[r] + p_e1)
+            a[ACC_E_RADIATED, r] += dt_half * (p_r[r] + p_r1)
+            p_d[r] = p_d1
+            p_s[r] = p_s1
+            p_e[r] = p_e1
+            p_r[r] = p_r1
+            pw = abs(p_d1 + p_s1)
+            a[ACC_MAX_POWER, r] = pw if pw > a[ACC_MAX_POWER, r] else a[ACC_MAX_POWER, r]
+            f = abs(q[r])
+            a[ACC_MAX_FORCE, r] = f if f > a[ACC_MAX_FORCE, r] else a[ACC_MAX_FORCE, r]
+            ax = abs(x)
+            a[ACC_MAX_X, r] = ax if ax > a[ACC_MAX_X, r] else a[ACC_MAX_X, r]
+            av = abs(v)
+            a[ACC_MAX_V, r] = av if av > a[ACC_MAX_V, r] else a[ACC_MAX_V, r]
+            a[ACC_N_SAT_DAMPING, r] += 1.0 if abs(fd) >= fmax[r] else 0.0
+            a[ACC_N_SAT_SPRING, r] += 1.0 if abs(fs) >= fmax[r] else 0.0
+    for r in range(R):
+        if active[r]:
+            for m in range(N_ACC):
+                acc[r, m] = a[m, r]
+            for i in range(n):
+                state[i, r] = s[i, r]
+    return status, n_done, acc, state

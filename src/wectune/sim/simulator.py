@@ -66,6 +66,9 @@ def _ensure_compiled() -> None:
     # The force comes from a (read-only) PreparedForce: numba types read-only arrays apart.
     _kernel.run(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n), _read_only(np.zeros(2)),
                 np.zeros(2), np.zeros(2), 0.1, math.inf, 1.0, np.zeros((6, 0)))
+    _kernel.run_batch(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n),
+                      _read_only(np.zeros(2)), _read_only(np.zeros(2, dtype=np.int64)),
+                      np.zeros((1, 1)), np.zeros((1, 1)), 0.1, np.full(1, math.inf), 1.0)
     _COMPILED = True
 
 
@@ -368,6 +371,104 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
     metrics["model_setup_s"] = setup_s
     metrics["elapsed_s"] = time.perf_counter() - start - setup_s
     return SimulationResult(metrics, series)
+
+
+def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
+                  wave_power_W_per_m: float | None = None,
+                  x_limit_m: float = DEFAULT_X_LIMIT_M) -> list[SimulationResult]:
+    """Simulate several PTO settings on one excitation force in one compiled pass.
+
+    Each result is bit-identical to ``simulate(fe, db, schedule=schedule, fmax_N=fmax_N,
+    ...)`` for its run (the batched kernel does the same arithmetic per run, vectorised
+    across runs); a record's 16 combinations take about 0.4× the time of 16 calls. No time
+    series: use :func:`simulate` with ``timeseries=True`` for the run that needs them.
+
+    Parameters
+    ----------
+    fe : xarray.DataArray, array_like or PreparedForce
+        Excitation force, N, as for :func:`simulate`.
+    db : HydroDatabase
+        Body and hydrodynamic coefficients.
+    runs : sequence of (PTOSchedule, float or None)
+        Per run: the PTO gains (a constant or a series on the force's input grid,
+        :func:`wectune.control.pto_gains`) and the saturation ``fmax_N`` of the PTO force
+        (PC) or of each term (RC), N (``None`` or ``inf`` for none).
+    dt_s, rss, wave_power_W_per_m, x_limit_m
+        As for :func:`simulate`.
+
+    Returns
+    -------
+    list of SimulationResult
+        One per run, in order, with the metrics of :func:`simulate`. ``elapsed_s`` is each
+        run's share (1/R) of the batch's wall time.
+
+    Raises
+    ------
+    ParameterError
+        Bad fmax, step, limit, or gains of the wrong length (naming the run).
+    """
+    _ensure_compiled()
+    start = time.perf_counter()
+    runs = list(runs)
+    if not (math.isfinite(x_limit_m) and x_limit_m > 0):
+        raise ParameterError(f"x_limit_m must be positive and finite, got {x_limit_m!r}")
+    force = _prepared(fe, dt_s)
+    dt = force.dt_s
+    n_in = force.t_in_s.size
+    n_runs = len(runs)
+    if n_runs == 0:
+        return []
+    fmax = np.empty(n_runs)
+    bp_in = np.empty((n_in, n_runs))
+    sp_in = np.empty((n_in, n_runs))
+    omega_means = []
+    schedules = []
+    for r, (schedule, fmax_N) in enumerate(runs):
+        if not isinstance(schedule, PTOSchedule):
+            raise ParameterError(f"simulate_many: run {r}: expected a PTOSchedule, got "
+                                 f"{type(schedule).__name__}")
+        f = math.inf if fmax_N is None else float(fmax_N)
+        if not (f > 0) or math.isnan(f):
+            raise ParameterError(f"simulate_many: run {r}: fmax_N must be positive (or None "
+                                 f"for no saturation), got {fmax_N!r}")
+        fmax[r] = f
+        bp_in[:, r] = _on_input_grid(schedule.damping_N_s_per_m, n_in, r, "PTO damping")
+        sp_in[:, r] = _on_input_grid(schedule.stiffness_N_per_m, n_in, r, "PTO stiffness")
+        omega = _on_input_grid(schedule.omega_used_rad_s, n_in, r, "omega_hat")
+        # The mean over the simulation samples, as simulate() reports it.
+        omega_sim = omega[force.hold_index]
+        omega_means.append(omega_sim)
+        schedules.append(schedule)
+    setup_start = time.perf_counter()
+    rss = state_space_for(db, rss)
+    sysd = discrete_system(db, rss, dt)
+    setup_s = time.perf_counter() - setup_start
+    n_t = force.fe_sim_N.size
+    status, n_done, acc, state = _kernel.run_batch(
+        sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, force.fe_sim_N, force.hold_index, bp_in,
+        sp_in, dt, fmax, float(x_limit_m))
+    results = []
+    for r, schedule in enumerate(schedules):
+        m = _metrics(int(status[r]), int(n_done[r]), acc[r], state[:, r], sysd, dt, n_t,
+                     force.t_sim_s, schedule, wave_power_W_per_m, schedule.controller,
+                     float(fmax[r]), omega_means[r])
+        m["model_setup_s"] = setup_s / n_runs
+        results.append(SimulationResult(m, None))
+    elapsed = (time.perf_counter() - start - setup_s) / n_runs
+    for res in results:
+        res.metrics["elapsed_s"] = elapsed
+    return results
+
+
+def _on_input_grid(values, n_in: int, run: int, what: str) -> np.ndarray:
+    """A constant or a series on the force's input grid, as n_in values."""
+    vals = np.asarray(values, dtype=float).reshape(-1)
+    if vals.size == 1:
+        return np.full(n_in, float(vals[0]))
+    if vals.size == n_in:
+        return vals
+    raise ParameterError(f"simulate_many: run {run}: {what}: {vals.size} samples, expected 1 "
+                         f"or {n_in} (the force's input grid)")
 
 
 def _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule, wave_power,
