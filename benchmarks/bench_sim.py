@@ -12,7 +12,8 @@ checks that they agree within 1 % in absorbed energy, and reports wectune's medi
 run (passive and reactive, constrained, with a time-varying estimate), the speed ratio, and
 whether a fresh process loads the compiled kernel from numba's cache instead of compiling.
 It also times one record's 16 runs (4 ω̂ series × 2 controllers × 2 limits, as a study runs
-them) with the force and gains redone on every call and with them prepared once per record.
+them) with the force and gains redone on every call, with them prepared once per record, and
+in one batched pass (``simulate_many``, what the study runner uses).
 
 Usage: ``python benchmarks/bench_sim.py [--record SPEC] [--repeats N]``. Without ``--record``
 the sea is a fixed-seed JONSWAP realisation (Hs 2 m, ωp 0.8 rad/s) made here, so the figure
@@ -88,7 +89,7 @@ def record_combinations(fe, db, rss, repeats: int) -> dict:
     give identical metrics.
     """
     from wectune.control import pto_gains
-    from wectune.sim import prepare_force, simulate
+    from wectune.sim import prepare_force, simulate, simulate_many
 
     t = fe["time"].values
     omegas = [tracking_estimate(fe),
@@ -111,14 +112,22 @@ def record_combinations(fe, db, rss, repeats: int) -> dict:
             out.append(simulate(force, db, schedule=gains[(w, c)], fmax_N=k, rss=rss).metrics)
         return out
 
+    def batched() -> list[dict]:
+        force = prepare_force(fe)
+        gains = {(w, c): pto_gains(c, omegas[w], db) for w, c, _ in combos}
+        runs = [(gains[(w, c)], k) for w, c, k in combos]
+        return [r.metrics for r in simulate_many(force, db, runs, rss=rss)]
+
     def strip(ms):
         return [{k: v for k, v in m.items() if k not in ("elapsed_s", "model_setup_s")}
                 for m in ms]
 
-    same = strip(per_call()) == strip(prepared())  # NaN-free metrics in these runs
-    walls = {"per_call": [], "prepared": []}
+    # NaN-free metrics in these runs, so == compares every value exactly
+    same = strip(per_call()) == strip(prepared()) == strip(batched())
+    walls = {"per_call": [], "prepared": [], "batched": []}
     for _ in range(repeats):
-        for name, fn in (("per_call", per_call), ("prepared", prepared)):
+        for name, fn in (("per_call", per_call), ("prepared", prepared),
+                         ("batched", batched)):
             t0 = time.perf_counter()
             fn()
             walls[name].append(time.perf_counter() - t0)
@@ -126,9 +135,12 @@ def record_combinations(fe, db, rss, repeats: int) -> dict:
     return {"n_runs": len(combos),
             "per_call_s_per_record": med["per_call"],
             "prepared_s_per_record": med["prepared"],
+            "batched_s_per_record": med["batched"],
             "per_call_ms_per_run": 1e3 * med["per_call"] / len(combos),
             "prepared_ms_per_run": 1e3 * med["prepared"] / len(combos),
+            "batched_ms_per_run": 1e3 * med["batched"] / len(combos),
             "speedup": med["per_call"] / med["prepared"],
+            "batched_speedup_over_prepared": med["prepared"] / med["batched"],
             "identical_metrics": same,
             "target_ms_per_run_max": 2.5}
 

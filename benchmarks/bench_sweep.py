@@ -1,25 +1,35 @@
 """Sweep throughput: records per second with 1 and 2 dask workers, parallel efficiency, the
-projected time of a year of half-hourly records, and where the time of one record goes.
+projected time of a year of half-hourly records, and where the CPU time of a record goes.
 
 Baseline: the serial study runner (``run_records`` with ``jobs=1``, in this process) on the
-same records. One record-run is one record × all combinations of the default configuration
-(EKF, FLL, HHT, constant at ωe × passive, reactive × unconstrained, 500 kN = 16 simulations).
+48 Hebrides records. One record-run is one record × all combinations of the default
+configuration (EKF, FLL, HHT, constant at ωe × passive, reactive × unconstrained, 500 kN =
+16 simulations).
+
+A year is 17,520 records, far more than the 48 real ones, and a sweep's fixed costs (group
+creation, the last commit, the tail where one worker is idle) must not be spread over too few
+records. The sweeps therefore run ``--copies`` versions of each Hebrides record: copy k has its
+elevation scaled by 1 + k·10⁻⁶ (k = 0 is the record itself), a different record to the store
+(another content hash) that costs exactly the same to compute.
 
 Usage::
 
-    python benchmarks/bench_sweep.py [--records N] [--repeats R]
+    python benchmarks/bench_sweep.py [--copies C] [--repeats R] [--workers 1,2]
 
-Prints JSON. Cluster start-up and a first warm-up pass over the records are timed apart from
-the steady rate (a second pass into a fresh store), so imports and numba cache loads in fresh
-worker processes are excluded from it but included in ``wall_s``. The serial baseline gets the
-same warm-up pass.
+Prints JSON. Each sweep runs on the cluster ``wectune sweep`` starts itself
+(:func:`wectune.study.sweep.dask_client`, i.e. its worker settings), with ``run_sweep``'s
+defaults (window, commit interval). Per worker count: start-up, a warm-up pass over the 48
+originals into a store of its own (fresh processes load numba caches and imports), then R
+timed sweeps of 48 × C records, each into a fresh store. CPU time per record of the client
+process (scheduler, client, store writer) and of the worker processes comes from psutil.
+Rates are medians over the repeats.
 """
 from __future__ import annotations
 
 import argparse
-import cProfile
+import dataclasses
 import json
-import pstats
+import os
 import shutil
 import statistics
 import tempfile
@@ -29,13 +39,26 @@ from pathlib import Path
 HEBRIDES = (Path(__file__).resolve().parents[2] / "shared" / "data" / "real-waves"
             / "hebtools-datawell-hebrides-2005")
 YEAR_RECORDS = 17_520
+#: Separator of a copy's spec: ``<file>@copy=<k>``.
+COPY_TAG = "@copy="
 
 
-def _specs(cfg, n: int) -> list[str]:
+def load_copy(spec: str):
+    """Load ``<file>@copy=<k>``: the record with its elevation scaled by 1 + k·1e-6."""
+    from wectune.waves import load_record
+
+    path, _, k = spec.partition(COPY_TAG)
+    record = load_record(path)
+    if not k or int(k) == 0:
+        return record
+    return dataclasses.replace(record, elevation_m=record.elevation_m * (1 + int(k) * 1e-6),
+                               source=spec)
+
+
+def _originals(cfg) -> list[str]:
     from wectune.study.study import resolve_records
 
-    specs = resolve_records(cfg.with_records([str(HEBRIDES)]))
-    return specs[:n]
+    return resolve_records(cfg.with_records([str(HEBRIDES)]))
 
 
 def _serial(cfg, specs, db, rss) -> dict:
@@ -46,116 +69,90 @@ def _serial(cfg, specs, db, rss) -> dict:
     t0 = time.perf_counter()
     run_records(tasks, cfg, db, rss, jobs=1, use_cache=False)
     wall = time.perf_counter() - t0
-    return {"records": len(specs), "wall_s": wall, "records_per_s": len(specs) / wall}
+    return {"records": len(specs), "wall_s": wall, "records_per_s": len(specs) / wall,
+            "ms_per_record": 1e3 * wall / len(specs)}
 
 
-def _sweep(cfg, specs, n_workers: int, **kw) -> dict:
-    from distributed import Client, LocalCluster
+def _cpu_s(proc) -> float:
+    t = proc.cpu_times()
+    return t.user + t.system
 
-    from wectune.study.sweep import run_sweep
 
+def _sweeps(cfg, originals: list[str], copies: int, n_workers: int, repeats: int) -> dict:
+    import psutil
+
+    from wectune.study.sweep import dask_client, run_sweep
+
+    specs = [f"{s}{COPY_TAG}{k}" for k in range(copies) for s in originals]
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
+    me = psutil.Process()
     try:
         t0 = time.perf_counter()
-        with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+        with dask_client(None, n_workers) as client:
             startup = time.perf_counter() - t0
-            # A full warm-up pass in a store of its own: a fresh worker process runs its
-            # first records up to twice as slowly (imports, numba cache loads, allocator
-            # warm-up), a one-off cost of seconds that a year of records does not see.
+            workers = [psutil.Process(pid) for pid in client.run(os.getpid).values()]
             t1 = time.perf_counter()
-            run_sweep(cfg, tmp / "warm.zarr", specs, client=client, **kw)
+            run_sweep(cfg, tmp / "warm.zarr", originals, client=client, load_fn=load_copy)
             warm = time.perf_counter() - t1
-            t1 = time.perf_counter()
-            report = run_sweep(cfg, tmp / "s.zarr", specs, client=client, **kw)
-            steady = time.perf_counter() - t1
-        wall = time.perf_counter() - t0
-        assert report.n_done == len(specs), report.as_dict()
-        return {"workers": n_workers, "records": len(specs), "cluster_startup_s": startup,
-                "warm_up_pass_s": warm, "steady_s": steady, "records_per_s": len(specs) / steady, "wall_s": wall}
+            runs = []
+            for rep in range(repeats):
+                c0, w0 = _cpu_s(me), [_cpu_s(w) for w in workers]
+                t1 = time.perf_counter()
+                report = run_sweep(cfg, tmp / f"s{rep}.zarr", specs, client=client,
+                                   load_fn=load_copy)
+                wall = time.perf_counter() - t1
+                c1, w1 = _cpu_s(me), [_cpu_s(w) for w in workers]
+                assert report.n_done == len(specs) and report.n_failed == 0, report.as_dict()
+                n = len(specs)
+                runs.append({"wall_s": wall, "records_per_s": n / wall,
+                             "client_cpu_ms_per_record": 1e3 * (c1 - c0) / n,
+                             "worker_cpu_ms_per_record": 1e3 * sum(b - a for a, b in
+                                                                   zip(w0, w1)) / n,
+                             "load_average_1min": os.getloadavg()[0]})
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-
-
-def _profile(cfg, specs, db, rss) -> dict:
-    """Share of one record's time in each stage (cumulative, in this process)."""
-    from wectune.study.runner import run_record
-    from wectune.waves import load_record
-
-    records = [load_record(s) for s in specs]
-    run_record(records[0], cfg, db, rss)  # warm
-    prof = cProfile.Profile()
-    t0 = time.perf_counter()
-    prof.enable()
-    for r in records:
-        run_record(r, cfg, db, rss)
-    prof.disable()
-    total = time.perf_counter() - t0
-    stats = pstats.Stats(prof)
-    wanted = {"sea_state_statistics": "statistics", "excitation_force": "excitation force",
-              "_estimate": "estimators (all)", "simulate": "simulations (all)",
-              "_spectra": "stored spectra", "_record_dataset": "result dataset"}
-    shares = {}
-    for (file, line, name), row in stats.stats.items():  # type: ignore[attr-defined]
-        if name in wanted and "wectune" in file:
-            shares[wanted[name]] = shares.get(wanted[name], 0.0) + row[3]
-    per_method = {}
-    for e in cfg.estimators:
-        from wectune.study.runner import _estimate
-        from wectune.waves import excitation_force
-        from wectune.waves.spectra import sea_state_statistics
-
-        r = records[0]
-        fe = excitation_force(r, db)
-        st = sea_state_statistics(r, db)
-        t = time.perf_counter()
-        _estimate(e, fe, r.dt_s, st, cfg.mean_after_s)
-        per_method[e.name] = time.perf_counter() - t
-    t = time.perf_counter()
-    for r in records:
-        load_record(r.source)
-    load = (time.perf_counter() - t) / len(records)
-    return {"per_record_s": total / len(records),
-            "stages_s_per_record": {k: v / len(records) for k, v in shares.items()},
-            "estimator_s_one_record": per_method,
-            "client_load_record_s": load}
+    med = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    return {"workers": n_workers, "records": len(specs), "cluster_startup_s": startup,
+            "warm_up_pass_s": warm, "runs": runs, "median": med}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--records", type=int, default=48)
-    parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--copies", type=int, default=5,
+                        help="versions of each of the 48 records per sweep (default 5)")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--workers", default="1,2", help="comma-separated worker counts")
     args = parser.parse_args()
 
     from wectune.hydro import load_database, radiation_state_space
     from wectune.study.config import default_config
 
     cfg = default_config()
-    specs = _specs(cfg, args.records)
+    originals = _originals(cfg)
     db = load_database(None)
     rss = radiation_state_space(db, rel_tol=cfg.radiation_rel_tol)
-    serial = [_serial(cfg, specs, db, rss) for _ in range(args.repeats)]
-    one = [_sweep(cfg, specs, 1) for _ in range(args.repeats)]
-    two = [_sweep(cfg, specs, 2) for _ in range(args.repeats)]
+    serial = [_serial(cfg, originals, db, rss) for _ in range(args.repeats)]
     r_serial = statistics.median(s["records_per_s"] for s in serial)
-    r1 = statistics.median(s["records_per_s"] for s in one)
-    r2 = statistics.median(s["records_per_s"] for s in two)
-    out = {
-        "records": len(specs),
-        "combinations_per_record": len(cfg.estimators) * len(cfg.controllers)
-        * len(cfg.constraints),
-        "serial_runner": serial,
-        "sweep_1_worker": one,
-        "sweep_2_workers": two,
-        "records_per_s": {"serial": r_serial, "1_worker": r1, "2_workers": r2},
-        "sweep_1_worker_vs_serial": r1 / r_serial,
-        "parallel_efficiency_2_workers": r2 / (2 * r1),
-        "records_per_s_per_core": r2 / 2,
-        "target_records_per_s_per_core": 20.0,
-        "projected_year_s": YEAR_RECORDS / r2,
-        "projected_year_min": YEAR_RECORDS / r2 / 60,
-        "profile": _profile(cfg, specs[:8], db, rss),
-    }
+    out: dict = {"records_per_sweep": len(originals) * args.copies,
+                 "combinations_per_record": len(cfg.estimators) * len(cfg.controllers)
+                 * len(cfg.constraints),
+                 "cores": os.cpu_count(),
+                 "serial_runner": serial,
+                 "records_per_s": {"serial": r_serial}}
+    rates = {}
+    for n in (int(w) for w in args.workers.split(",")):
+        res = _sweeps(cfg, originals, args.copies, n, args.repeats)
+        out[f"sweep_{n}_workers"] = res
+        rates[n] = res["median"]["records_per_s"]
+        out["records_per_s"][f"{n}_workers"] = rates[n]
+    if 1 in rates:
+        out["sweep_1_worker_vs_serial"] = rates[1] / r_serial
+    if 1 in rates and 2 in rates:
+        out["parallel_efficiency_2_workers"] = rates[2] / (2 * rates[1])
+    best = max(rates)
+    out["records_per_s_per_core"] = rates[best] / min(best, os.cpu_count() or best)
+    out["target_records_per_s_per_core"] = 20.0
+    out["projected_year_min"] = YEAR_RECORDS / rates[best] / 60
     print(json.dumps(out, indent=2))
 
 

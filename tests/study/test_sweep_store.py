@@ -209,3 +209,36 @@ def test_leftover_temporary_files_of_a_killed_write_are_removed(tmp_path):
         store = SweepStore(path)
         store.groups()
     assert not stray.exists()
+
+
+@pytest.mark.parametrize("protocol", [4, 5])
+def test_an_outcome_survives_pickling_whole(protocol):
+    """Outcomes travel worker → client as one in-band pickle: every field comes back."""
+    import json
+    import pickle
+
+    import cloudpickle
+
+    o = _outcome(3)
+    o.stamp = "rec3.raw|50666|123"
+    failed = RecordOutcome.failure("bad", DataError("rec9.raw: not a record file"),
+                                   {"source": "rec9.raw"}, stamp="s")
+    for original in (o, failed):
+        for blob in (pickle.dumps(original, protocol=protocol), cloudpickle.dumps(original)):
+            back = pickle.loads(blob)
+            assert type(back) is RecordOutcome
+            assert (back.key, back.status, back.reason, back.stamp) == \
+                (original.key, original.status, original.reason, original.stamp)
+            assert json.dumps(back.info, sort_keys=True) == json.dumps(original.info,
+                                                                       sort_keys=True)
+            for table in ("variables", "static"):
+                a, b = getattr(original, table), getattr(back, table)
+                assert a.keys() == b.keys()
+                for name in a:
+                    assert a[name][0] == b[name][0] and a[name][2] == b[name][2]
+                    assert a[name][1].dtype == b[name][1].dtype
+                    np.testing.assert_array_equal(a[name][1], b[name][1])
+    # one frame's worth of bytes: no out-of-band buffers even under protocol 5
+    buffers = []
+    pickle.dumps(o, protocol=5, buffer_callback=buffers.append)
+    assert buffers == []

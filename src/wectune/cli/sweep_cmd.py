@@ -103,8 +103,8 @@ def register(app: typer.Typer) -> None:
         window: Optional[int] = typer.Option(
             None, "--window", help="Tasks in flight at once (default 4 per worker)."),
         commit_every: float = typer.Option(
-            2.0, "--commit-every", help="Commit arrived results at least this often, s (what "
-                                        "a crash of the client can cost)."),
+            10.0, "--commit-every", help="Commit arrived results at least this often, s (what "
+                                         "a crash of the client can cost)."),
         summary: Optional[Path] = typer.Option(
             None, "--summary", help="Print the summary of this store instead of running."),
         report: Optional[Path] = typer.Option(

@@ -486,7 +486,7 @@ def _skip(report: SweepReport, bar: "_Progress", n: int) -> None:
 def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
               grid: list[dict] | None = None, scheduler: str | None = None,
               n_workers: int = 2, window: int | None = None, retries: int = 2,
-              flush_records: int = 256, flush_seconds: float = 2.0, progress: bool = False,
+              flush_records: int = 2048, flush_seconds: float = 10.0, progress: bool = False,
               run_fn: RunFn = default_run, context_fn: ContextFn = default_context,
               load_fn: Callable = default_load, database_hash: str | None = None,
               load_on: str = "worker", client=None) -> SweepReport:
@@ -510,8 +510,8 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
         Extra attempts of a task that fails outright on the cluster.
     flush_records, flush_seconds : int, float
         Commit buffered results every so many records or seconds, whichever comes first
-        (a commit costs the client about 0.2 s whatever its size; a kill loses at most the
-        uncommitted results, which the next run recomputes).
+        (a commit costs the client about 0.15–0.4 s almost whatever its size; a kill loses at
+        most the uncommitted results, which the next run recomputes).
     progress : bool
         Show a progress bar on stderr.
     run_fn, context_fn, load_fn : callable
@@ -601,49 +601,86 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
 
 def _drive(client, tasks: Iterator, accept: Callable, report: SweepReport, window: int | None,
            retries: int, run_fn: RunFn, context_fn: ContextFn) -> None:
-    """Keep at most ``window`` tasks in flight; hand each outcome to ``accept`` as it lands."""
+    """Keep at most ``window`` tasks in flight; hand each outcome to ``accept`` as it lands.
+
+    Tasks go to the scheduler in batches (one ``client.map`` per batch) and finished results
+    come back in batches (one ``client.gather`` per batch of completions): a message per
+    task each way costs the client and the scheduler more CPU than a record's bookkeeping
+    (measured in benchmarks/README.md). Each task is still one record.
+    """
     from distributed import as_completed
 
     if window is None:
         n_workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
         window = 4 * n_workers
-    inflight: dict[Any, tuple[GroupPlan, str, str]] = {}
-    # Results are fetched by as_completed in the background (one round trip per result
-    # would cost the client more than a record's bookkeeping).
-    ac = as_completed(with_results=True, raise_errors=False)
+    # Refill when a quarter of the window is free: the workers keep ≥ 3/4 of it queued.
+    batch = max(1, window // 4)
+    inflight: dict[str, tuple[Any, GroupPlan, str, str]] = {}
+    ac = as_completed()
+    exhausted = [False]
 
-    def top_up() -> None:
-        while len(inflight) < window:
-            item = next(tasks, None)
-            if item is None:
-                return
+    def top_up(force: bool = False) -> None:
+        room = window - len(inflight)
+        if exhausted[0] or room <= 0 or (room < batch and not force):
+            return
+        items = list(itertools.islice(tasks, room))
+        if len(items) < room:
+            exhausted[0] = True
+        # one map per (function, configuration): a grid sweep mixes configurations
+        groups: dict[tuple, list] = {}
+        for item in items:
             (fn, *args), plan, ident = item
-            task_id = hashlib.sha256(ident.encode()).hexdigest()[:24]
-            fut = client.submit(fn, *args, plan.cfg, run_fn, context_fn,
-                                key=f"wectune-record-{plan.config_hash[:12]}-{task_id}",
-                                retries=retries, pure=False)
-            inflight[fut] = (plan, ident, args[1])
-            ac.add(fut)
+            groups.setdefault((fn, id(plan)), []).append((args, plan, ident))
+        for (fn, _), members in groups.items():
+            plan = members[0][1]
+            keys = [f"wectune-record-{plan.config_hash[:12]}-"
+                    f"{hashlib.sha256(ident.encode()).hexdigest()[:24]}"
+                    for _, _, ident in members]
+            columns = list(zip(*(args for args, _, _ in members)))
+            futs = client.map(fn, *columns, cfg=plan.cfg, run_fn=run_fn,
+                              context_fn=context_fn, key=keys, retries=retries, pure=False)
+            for fut, (args, plan_, ident) in zip(futs, members):
+                inflight[fut.key] = (fut, plan_, ident, args[1])
+            ac.update(futs)
+
+    def lost(fut, plan: GroupPlan, ident: str, stamp: str, exc: BaseException | None) -> None:
+        # The cluster lost the task (a worker died too often, or it was cancelled): not
+        # stored, so the next run does it.
+        plan.submitted.discard(ident)
+        plan.stamps.discard(stamp)
+        report.n_lost += 1
+        report.lost.append(f"{stamp}: {type(exc).__name__}: {exc}")
+        log.warning("task for %s lost: %s", stamp, exc)
 
     try:
-        top_up()
-        for fut, result in ac:
-            plan, ident, stamp = inflight.pop(fut)
-            if fut.status == "finished" and isinstance(result, RecordOutcome):
-                accept(plan, result)
-            else:
-                # The cluster lost the task (a worker died too often, or it was cancelled):
-                # not stored, so the next run does it.
-                exc = result[1] if isinstance(result, tuple) else result
-                plan.submitted.discard(ident)
-                plan.stamps.discard(stamp)
-                report.n_lost += 1
-                report.lost.append(f"{stamp}: {type(exc).__name__}: {exc}")
-                log.warning("task for %s lost: %s", stamp, exc)
-            fut.release()
-            top_up()
+        top_up(force=True)
+        for done in ac.batches():
+            finished = [f for f in done if f.status == "finished"]
+            results = client.gather(finished, errors="skip") if finished else []
+            by_key = dict(zip((f.key for f in finished), results)) \
+                if len(results) == len(finished) else None
+            if by_key is None:
+                # a result vanished between completion and gather: fetch one by one
+                by_key = {}
+                for f in finished:
+                    with contextlib.suppress(Exception):
+                        by_key[f.key] = f.result()
+            for fut in done:
+                _, plan, ident, stamp = inflight.pop(fut.key)
+                result = by_key.get(fut.key)
+                if isinstance(result, RecordOutcome):
+                    accept(plan, result)
+                else:
+                    try:
+                        exc = fut.exception() if fut.status == "error" else None
+                    except Exception as e:  # noqa: BLE001 - cancelled/lost: the reason
+                        exc = e
+                    lost(fut, plan, ident, stamp, exc if exc is not None else
+                         RuntimeError(f"task {fut.status}"))
+                fut.release()
+            top_up(force=not inflight)
     finally:
-        for fut in list(inflight):
+        for fut, *_ in list(inflight.values()):
             fut.cancel()
 
 

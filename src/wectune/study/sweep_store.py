@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import pickle
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -117,11 +118,24 @@ class RecordOutcome:
                   for name in dataset.coords}
         return cls(key=key, status="ok", info=info, variables=variables, static=static)
 
+    def __reduce__(self):
+        # An outcome travels from worker to client as one in-band pickle. dask would send
+        # each of its ~40 small arrays as a frame of its own (pickle protocol 5
+        # out-of-band buffers), which costs more than copying 18 kB: measured 0.41 → 0.14 ms
+        # to serialise and 0.12 → 0.08 ms to deserialise, 49 → 3 frames per message.
+        return (_outcome_from_bytes, (pickle.dumps(self.__dict__, protocol=4),))
+
     @classmethod
     def failure(cls, key: str, exc: BaseException, info: dict,
                 stamp: str = "") -> "RecordOutcome":
         return cls(key=key, status="failed", reason=f"{type(exc).__name__}: {exc}", info=info,
                    stamp=stamp)
+
+
+def _outcome_from_bytes(blob: bytes) -> "RecordOutcome":
+    outcome = RecordOutcome.__new__(RecordOutcome)
+    outcome.__dict__.update(pickle.loads(blob))
+    return outcome
 
 
 def _units(var) -> dict:
