@@ -14,15 +14,18 @@ elevation scaled by 1 + k·10⁻⁶ (k = 0 is the record itself), a different re
 
 Usage::
 
-    python benchmarks/bench_sweep.py [--copies C] [--repeats R] [--workers 1,2]
+    python benchmarks/bench_sweep.py [--copies C] [--repeats R] [--records-per-task 4,1]
 
 Prints JSON. Each sweep runs on the cluster ``wectune sweep`` starts itself
 (:func:`wectune.study.sweep.dask_client`, i.e. its worker settings), with ``run_sweep``'s
-defaults (window, commit interval). Per worker count: start-up, a warm-up pass over the 48
-originals into a store of its own (fresh processes load numba caches and imports), then R
-timed sweeps of 48 × C records, each into a fresh store. CPU time per record of the client
-process (scheduler, client, store writer) and of the worker processes comes from psutil.
-Rates are medians over the repeats.
+defaults (window, commit interval) and the records per dask task given. Every timed sweep gets
+a fresh cluster (start-up timed apart), a warm-up pass over the 48 originals into a store of
+its own (fresh processes load numba caches and imports), then the timed sweep of 48 × C
+records into a fresh store; the run's fixed costs (database hash, group creation, the last
+commit, the tail where one worker idles) are inside the timed sweep, as they are in a real
+one. CPU time per record of the client process (scheduler, client, store writer) and of the
+worker processes comes from psutil. Serial, 1-worker and 2-worker runs are interleaved, R
+times; rates are medians.
 """
 from __future__ import annotations
 
@@ -78,7 +81,9 @@ def _cpu_s(proc) -> float:
     return t.user + t.system
 
 
-def _sweeps(cfg, originals: list[str], copies: int, n_workers: int, repeats: int) -> dict:
+def _sweep(cfg, originals: list[str], copies: int, n_workers: int,
+           records_per_task: int) -> dict:
+    """One timed sweep of 48 × copies records on a fresh cluster (start-up and warm-up apart)."""
     import psutil
 
     from wectune.study.sweep import dask_client, run_sweep
@@ -86,42 +91,44 @@ def _sweeps(cfg, originals: list[str], copies: int, n_workers: int, repeats: int
     specs = [f"{s}{COPY_TAG}{k}" for k in range(copies) for s in originals]
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     me = psutil.Process()
+    kw = {"load_fn": load_copy, "records_per_task": records_per_task}
     try:
         t0 = time.perf_counter()
         with dask_client(None, n_workers) as client:
             startup = time.perf_counter() - t0
             workers = [psutil.Process(pid) for pid in client.run(os.getpid).values()]
             t1 = time.perf_counter()
-            run_sweep(cfg, tmp / "warm.zarr", originals, client=client, load_fn=load_copy)
+            run_sweep(cfg, tmp / "warm.zarr", originals, client=client, **kw)
             warm = time.perf_counter() - t1
-            runs = []
-            for rep in range(repeats):
-                c0, w0 = _cpu_s(me), [_cpu_s(w) for w in workers]
-                t1 = time.perf_counter()
-                report = run_sweep(cfg, tmp / f"s{rep}.zarr", specs, client=client,
-                                   load_fn=load_copy)
-                wall = time.perf_counter() - t1
-                c1, w1 = _cpu_s(me), [_cpu_s(w) for w in workers]
-                assert report.n_done == len(specs) and report.n_failed == 0, report.as_dict()
-                n = len(specs)
-                runs.append({"wall_s": wall, "records_per_s": n / wall,
-                             "client_cpu_ms_per_record": 1e3 * (c1 - c0) / n,
-                             "worker_cpu_ms_per_record": 1e3 * sum(b - a for a, b in
-                                                                   zip(w0, w1)) / n,
-                             "load_average_1min": os.getloadavg()[0]})
+            c0, w0 = _cpu_s(me), [_cpu_s(w) for w in workers]
+            t1 = time.perf_counter()
+            report = run_sweep(cfg, tmp / "s.zarr", specs, client=client, **kw)
+            wall = time.perf_counter() - t1
+            c1, w1 = _cpu_s(me), [_cpu_s(w) for w in workers]
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    med = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
-    return {"workers": n_workers, "records": len(specs), "cluster_startup_s": startup,
-            "warm_up_pass_s": warm, "runs": runs, "median": med}
+    assert report.n_done == len(specs) and report.n_failed == 0, report.as_dict()
+    n = len(specs)
+    return {"workers": n_workers, "records_per_task": records_per_task, "records": n,
+            "cluster_startup_s": startup, "warm_up_pass_s": warm, "wall_s": wall,
+            "records_per_s": n / wall,
+            "client_cpu_ms_per_record": 1e3 * (c1 - c0) / n,
+            "worker_cpu_ms_per_record": 1e3 * sum(b - a for a, b in zip(w0, w1)) / n,
+            "load_average_1min": os.getloadavg()[0]}
+
+
+def _median(runs: list[dict]) -> dict:
+    return {k: statistics.median(r[k] for r in runs) for k in
+            ("records_per_s", "client_cpu_ms_per_record", "worker_cpu_ms_per_record")}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--copies", type=int, default=5,
-                        help="versions of each of the 48 records per sweep (default 5)")
+    parser.add_argument("--copies", type=int, default=20,
+                        help="versions of each of the 48 records per sweep (default 20)")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--workers", default="1,2", help="comma-separated worker counts")
+    parser.add_argument("--records-per-task", default="4,1",
+                        help="comma-separated records per dask task to measure (default 4,1)")
     args = parser.parse_args()
 
     from wectune.hydro import load_database, radiation_state_space
@@ -131,28 +138,34 @@ def main() -> None:
     originals = _originals(cfg)
     db = load_database(None)
     rss = radiation_state_space(db, rel_tol=cfg.radiation_rel_tol)
-    serial = [_serial(cfg, originals, db, rss) for _ in range(args.repeats)]
+    bundles = [int(b) for b in args.records_per_task.split(",")]
+    serial, sweeps = [], {(b, n): [] for b in bundles for n in (1, 2)}
+    # Interleaved (serial, then each bundle size with 1 and 2 workers, repeated): the machine's
+    # speed drifts by ±15 % over minutes, and interleaving lets every figure see the same drift.
+    for _ in range(args.repeats):
+        serial.append(_serial(cfg, originals, db, rss))
+        for b in bundles:
+            for n in (1, 2):
+                sweeps[(b, n)].append(_sweep(cfg, originals, args.copies, n, b))
     r_serial = statistics.median(s["records_per_s"] for s in serial)
     out: dict = {"records_per_sweep": len(originals) * args.copies,
                  "combinations_per_record": len(cfg.estimators) * len(cfg.controllers)
                  * len(cfg.constraints),
                  "cores": os.cpu_count(),
-                 "serial_runner": serial,
-                 "records_per_s": {"serial": r_serial}}
-    rates = {}
-    for n in (int(w) for w in args.workers.split(",")):
-        res = _sweeps(cfg, originals, args.copies, n, args.repeats)
-        out[f"sweep_{n}_workers"] = res
-        rates[n] = res["median"]["records_per_s"]
-        out["records_per_s"][f"{n}_workers"] = rates[n]
-    if 1 in rates:
-        out["sweep_1_worker_vs_serial"] = rates[1] / r_serial
-    if 1 in rates and 2 in rates:
-        out["parallel_efficiency_2_workers"] = rates[2] / (2 * rates[1])
-    best = max(rates)
-    out["records_per_s_per_core"] = rates[best] / min(best, os.cpu_count() or best)
-    out["target_records_per_s_per_core"] = 20.0
-    out["projected_year_min"] = YEAR_RECORDS / rates[best] / 60
+                 "serial_runner": {"runs": serial, "records_per_s": r_serial}}
+    for b in bundles:
+        one = _median(sweeps[(b, 1)])
+        two = _median(sweeps[(b, 2)])
+        out[f"records_per_task_{b}"] = {
+            "1_worker": {"median": one, "runs": sweeps[(b, 1)]},
+            "2_workers": {"median": two, "runs": sweeps[(b, 2)]},
+            "sweep_1_worker_vs_serial": one["records_per_s"] / r_serial,
+            "parallel_efficiency_2_workers": two["records_per_s"] / (2 * one["records_per_s"]),
+            "records_per_s_per_core": two["records_per_s"] / 2,
+            "projected_year_min": YEAR_RECORDS / two["records_per_s"] / 60,
+        }
+    out["targets"] = {"records_per_s_per_core": 20.0, "parallel_efficiency_2_workers": 0.85,
+                      "projected_year_min": 8.0}
     print(json.dumps(out, indent=2))
 
 

@@ -72,13 +72,17 @@ def _sweep(cfg, store, specs, client, **kw):
                      context_fn=fake_context, load_fn=fake_load, database_hash="test-db", **kw)
 
 
+@pytest.mark.parametrize("records_per_task", [1, 3])
 @pytest.mark.parametrize("load_on", ["worker", "client"])
-def test_failures_are_stored_and_rerun_skips_everything(tmp_path, client, load_on):
+def test_failures_are_stored_and_rerun_skips_everything(tmp_path, client, load_on,
+                                                        records_per_task):
     cfg = default_config()
     store = tmp_path / "s.zarr"
-    # fake:3 listed twice, and once more under another name with the same content
+    # fake:3 listed twice, and once more under another name with the same content; with 3
+    # records per task the failing fake:13 shares its task with fake:12 and fake:14
     specs = [f"fake:{i}" for i in range(20)] + ["fake:unreadable", "fake:3", "fake:3~copy"]
-    rep = _sweep(cfg, store, specs, client, window=3, flush_records=4, load_on=load_on)
+    rep = _sweep(cfg, store, specs, client, window=3 * records_per_task, flush_records=4,
+                 load_on=load_on, records_per_task=records_per_task)
     assert (rep.n_done, rep.n_failed, rep.n_skipped, rep.n_lost) == (19, 2, 2, 0)
     ds = open_sweep(store)
     assert ds.sizes["record"] == 21
@@ -91,6 +95,40 @@ def test_failures_are_stored_and_rerun_skips_everything(tmp_path, client, load_o
     again = _sweep(cfg, store, specs, client, load_on=load_on)
     assert (again.n_skipped, again.n_done, again.n_failed) == (23, 0, 0)
     assert open_sweep(store).sizes["record"] == 21
+
+
+@pytest.mark.parametrize("records_per_task", [1, 2])
+def test_records_in_flight_stay_within_the_window(tmp_path, client, records_per_task):
+    """Memory stays flat: the client reads a record only when fewer than ``window`` are out.
+
+    With the client reading the records, a read happens just before its task is submitted;
+    with a commit after every result, committed = results back. So at each read,
+    reads so far − committed ≤ window.
+    """
+    from wectune.study.sweep_store import SweepStore
+
+    cfg = default_config()
+    store = tmp_path / "s.zarr"
+    window = 6
+    reads: list[int] = []
+    in_flight: list[int] = []
+
+    def counting_load(spec):
+        reads.append(1)
+        committed = 0
+        if store.exists():
+            committed = sum(g.n_committed for g in SweepStore(store, read_only=True).groups())
+        in_flight.append(len(reads) - committed)
+        return fake_load(spec)
+
+    specs = [f"fake:{i}" for i in range(30) if i != 13]
+    rep = run_sweep(cfg, store, specs, client=client, run_fn=fake_run,
+                    context_fn=fake_context, load_fn=counting_load, database_hash="test-db",
+                    window=window, flush_records=1, load_on="client",
+                    records_per_task=records_per_task)
+    assert rep.n_done == len(specs) and len(reads) == len(specs)
+    assert max(in_flight) <= window
+    assert max(in_flight) >= window - records_per_task  # the window is used, not starved
 
 
 def test_changed_configuration_goes_to_its_own_group(tmp_path, client):
@@ -177,6 +215,13 @@ def test_cli_errors_are_one_line_exit_2(tmp_path, capsys):
     assert "NOPE" in capsys.readouterr().err
     assert main(["sweep", "builtin:S1", "--store", str(tmp_path / "s.zarr"),
                  "--window", "0"]) == 2
+    assert main(["sweep", "builtin:S1", "--store", str(tmp_path / "s.zarr"),
+                 "--records-per-task", "0"]) == 2
+    assert "--records-per-task" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="records_per_task"):
+        run_sweep(default_config(), tmp_path / "t.zarr", ["fake:1"], records_per_task=0,
+                  database_hash="test-db")
+    assert not (tmp_path / "t.zarr").exists()  # refused before anything was written
 
 
 def test_cli_summary_table_and_json(tmp_path, client, capsys):

@@ -101,7 +101,11 @@ def register(app: typer.Typer) -> None:
             None, "--param-grid", help="TOML grid of estimator parameters to cross with the "
                                        "records."),
         window: Optional[int] = typer.Option(
-            None, "--window", help="Tasks in flight at once (default 4 per worker)."),
+            None, "--window", help="Records in flight at once (default 4 tasks per worker)."),
+        records_per_task: int = typer.Option(
+            4, "--records-per-task", help="Whole records per dask task (1: a task per "
+                                          "record); each record is still stored, failed or "
+                                          "skipped on its own."),
         commit_every: float = typer.Option(
             10.0, "--commit-every", help="Commit arrived results at least this often, s (what "
                                          "a crash of the client can cost)."),
@@ -136,6 +140,8 @@ def register(app: typer.Typer) -> None:
             fail("give a configuration file and/or records to sweep")
         if window is not None and window < 1:
             fail(f"--window must be at least 1, got {window}")
+        if records_per_task < 1:
+            fail(f"--records-per-task must be at least 1, got {records_per_task}")
         if not (math.isfinite(commit_every) and commit_every > 0):
             fail(f"--commit-every must be a positive number of seconds, got {commit_every}")
         cfg, specs = _config_and_specs(list(inputs))
@@ -143,7 +149,7 @@ def register(app: typer.Typer) -> None:
         with _stop_signals_interrupt():
             rep = sw.run_sweep(cfg, store, specs, grid=grid, scheduler=scheduler,
                                n_workers=workers, window=window, progress=progress,
-                               flush_seconds=commit_every,
+                               flush_seconds=commit_every, records_per_task=records_per_task,
                                load_on="client" if ship_records else "worker")
         others = sorted(set(rep.groups_before) - set(rep.groups))
         if rep.new_groups and others:

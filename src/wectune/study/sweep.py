@@ -1,12 +1,17 @@
 """Sweeps over many records (and estimator parameters) on dask.distributed, into a Zarr store.
 
-One task is one record under one configuration: all combinations (estimator × controller ×
-constraint) of the record run in the task, so its excitation force and estimates are computed
-once. Tasks run on a dask ``LocalCluster`` (worker processes, one thread each) or on a running
-cluster reached by its scheduler address. The client process keeps a bounded number of tasks
-in flight, loads each record just before submitting it (workers need no access to the files),
-and is the only writer of the store: results are buffered and committed in small blocks
-(:mod:`wectune.study.sweep_store` describes the commit protocol).
+The unit of work is one record under one configuration: all combinations (estimator ×
+controller × constraint) of the record run together, so its excitation force and estimates are
+computed once, and the record gets its own outcome (stored, failed or skipped on its own).
+A dask task carries a few such records (``records_per_task``, default 4; 1 gives a task per
+record): on a small machine a dask task costs about 10 ms of CPU between client, scheduler
+and worker, half a record's compute. Tasks run on a dask ``LocalCluster`` (worker processes,
+one thread each) or on a running cluster reached by its scheduler address. The client keeps a
+bounded number of records in flight and is the only writer of the store: results are buffered
+and committed in blocks (:mod:`wectune.study.sweep_store` describes the commit protocol).
+By default the workers read the records (the client only stats the files); with
+``load_on="client"`` the client reads each record just before submitting it, for workers
+without access to the files.
 
 Resuming: every record is keyed by its content hash and every configuration by a hash of the
 configuration, the hydrodynamic database and the wectune version. A re-run skips the records its
@@ -45,6 +50,8 @@ log = logging.getLogger(__name__)
 
 #: Signature of the per-record unit of work: ``run_fn(record, cfg, db, rss) -> RecordResult``.
 RunFn = Callable[[Any, Any, Any, Any], Any]
+#: Whole records per dask task (see :func:`run_sweep`).
+DEFAULT_RECORDS_PER_TASK = 4
 #: Signature of the per-worker context: ``context_fn(cfg) -> (db, rss)`` (cached per worker).
 ContextFn = Callable[[Any], tuple]
 
@@ -489,7 +496,8 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
               flush_records: int = 2048, flush_seconds: float = 10.0, progress: bool = False,
               run_fn: RunFn = default_run, context_fn: ContextFn = default_context,
               load_fn: Callable = default_load, database_hash: str | None = None,
-              load_on: str = "worker", client=None) -> SweepReport:
+              load_on: str = "worker", client=None,
+              records_per_task: int = DEFAULT_RECORDS_PER_TASK) -> SweepReport:
     """Run every record of ``specs`` under ``cfg`` (and each grid point) into a Zarr store.
 
     Parameters
@@ -505,7 +513,7 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
     scheduler : str, optional
         Address of a running dask scheduler; None starts a LocalCluster of ``n_workers``.
     window : int, optional
-        Tasks in flight at once (default 4 per worker): bounds the client's memory.
+        Records in flight at once (default 4 tasks per worker): bounds the client's memory.
     retries : int
         Extra attempts of a task that fails outright on the cluster.
     flush_records, flush_seconds : int, float
@@ -526,6 +534,11 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
         (for workers without access to the data).
     client : distributed.Client, optional
         Use this client instead of creating one (``scheduler`` and ``n_workers`` ignored).
+    records_per_task : int
+        Whole records per dask task (default 4). Each record is still run, stored, failed
+        and skipped on its own; more than one per task spreads dask's per-task cost (≈ 10 ms
+        of CPU across client, scheduler and worker here, half a record's compute) over
+        several records. 1 gives one task per record.
 
     Returns
     -------
@@ -534,6 +547,10 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
     from wectune import __version__
 
     t0 = time.perf_counter()
+    if isinstance(records_per_task, bool) or not isinstance(records_per_task, int) \
+            or records_per_task < 1:
+        raise ConfigError(f"records_per_task must be a whole number ≥ 1, got "
+                          f"{records_per_task!r}")
     if database_hash is None:
         database_hash = _database_hash(cfg)
     cfgs = [(cfg, {})] if not grid else [(apply_grid_point(cfg, p), p) for p in grid]
@@ -588,7 +605,7 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
                 if client is None:
                     client = stack.enter_context(dask_client(scheduler, n_workers))
                 _drive(client, itertools.chain([first], tasks), accept, report, window,
-                       retries, run_fn, context_fn)
+                       retries, run_fn, context_fn, records_per_task=records_per_task)
     finally:
         # Results that arrived are valid whatever stopped the sweep: commit them.
         try:
@@ -599,51 +616,70 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
     return report
 
 
-def _drive(client, tasks: Iterator, accept: Callable, report: SweepReport, window: int | None,
-           retries: int, run_fn: RunFn, context_fn: ContextFn) -> None:
-    """Keep at most ``window`` tasks in flight; hand each outcome to ``accept`` as it lands.
+def run_bundle(fn: Callable, arg_tuples: list[tuple], cfg, run_fn: RunFn,
+               context_fn: ContextFn) -> list[RecordOutcome]:
+    """One dask task: a few whole records, each run by ``fn`` on its own.
 
-    Tasks go to the scheduler in batches (one ``client.map`` per batch) and finished results
-    come back in batches (one ``client.gather`` per batch of completions): a message per
-    task each way costs the client and the scheduler more CPU than a record's bookkeeping
-    (measured in benchmarks/README.md). Each task is still one record.
+    Each record keeps its own outcome (a failing record does not fail the others, see
+    :func:`run_task`); bundling only spreads dask's fixed cost per task over several records.
+    """
+    return [fn(*args, cfg, run_fn, context_fn) for args in arg_tuples]
+
+
+def _drive(client, tasks: Iterator, accept: Callable, report: SweepReport, window: int | None,
+           retries: int, run_fn: RunFn, context_fn: ContextFn,
+           records_per_task: int = 1) -> None:
+    """Keep at most ``window`` records in flight; hand each outcome to ``accept`` as it lands.
+
+    Records go to dask in tasks of ``records_per_task`` whole records, submitted in batches
+    (one ``client.map`` per batch) and fetched in batches (one ``client.gather`` per batch of
+    completions): on this kind of machine a dask task costs the client, scheduler and worker
+    about 10 ms of CPU in all, half the compute of a record (benchmarks/README.md).
     """
     from distributed import as_completed
 
+    if records_per_task < 1:
+        raise ConfigError(f"records_per_task must be at least 1, got {records_per_task}")
     if window is None:
         n_workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
-        window = 4 * n_workers
+        window = 4 * records_per_task * n_workers
+    window = max(window, records_per_task)
     # Refill when a quarter of the window is free: the workers keep ≥ 3/4 of it queued.
-    batch = max(1, window // 4)
-    inflight: dict[str, tuple[Any, GroupPlan, str, str]] = {}
+    refill = max(records_per_task, window // 4)
+    inflight: dict[str, tuple[Any, GroupPlan, list[tuple[str, str]]]] = {}
+    n_inflight = [0]   # records
     ac = as_completed()
     exhausted = [False]
 
     def top_up(force: bool = False) -> None:
-        room = window - len(inflight)
-        if exhausted[0] or room <= 0 or (room < batch and not force):
+        room = window - n_inflight[0]
+        if exhausted[0] or room <= 0 or (room < refill and not force):
             return
         items = list(itertools.islice(tasks, room))
         if len(items) < room:
             exhausted[0] = True
-        # one map per (function, configuration): a grid sweep mixes configurations
+        # bundles never mix functions or configurations (a grid sweep has several)
         groups: dict[tuple, list] = {}
-        for item in items:
-            (fn, *args), plan, ident = item
-            groups.setdefault((fn, id(plan)), []).append((args, plan, ident))
+        for (fn, *args), plan, ident in items:
+            groups.setdefault((fn, id(plan)), []).append((tuple(args), plan, ident))
         for (fn, _), members in groups.items():
             plan = members[0][1]
-            keys = [f"wectune-record-{plan.config_hash[:12]}-"
-                    f"{hashlib.sha256(ident.encode()).hexdigest()[:24]}"
-                    for _, _, ident in members]
-            columns = list(zip(*(args for args, _, _ in members)))
-            futs = client.map(fn, *columns, cfg=plan.cfg, run_fn=run_fn,
-                              context_fn=context_fn, key=keys, retries=retries, pure=False)
-            for fut, (args, plan_, ident) in zip(futs, members):
-                inflight[fut.key] = (fut, plan_, ident, args[1])
+            bundles = [members[i:i + records_per_task]
+                       for i in range(0, len(members), records_per_task)]
+            keys = [f"wectune-record-{plan.config_hash[:12]}-" + hashlib.sha256(
+                "\0".join(ident for _, _, ident in b).encode()).hexdigest()[:24]
+                for b in bundles]
+            futs = client.map(run_bundle, [fn] * len(bundles),
+                              [[args for args, _, _ in b] for b in bundles],
+                              cfg=plan.cfg, run_fn=run_fn, context_fn=context_fn, key=keys,
+                              retries=retries, pure=False)
+            for fut, b in zip(futs, bundles):
+                # args[1] is the source stamp of the record (see _client/_worker_tasks)
+                inflight[fut.key] = (fut, plan, [(ident, args[1]) for args, _, ident in b])
+                n_inflight[0] += len(b)
             ac.update(futs)
 
-    def lost(fut, plan: GroupPlan, ident: str, stamp: str, exc: BaseException | None) -> None:
+    def lost(plan: GroupPlan, ident: str, stamp: str, exc: BaseException) -> None:
         # The cluster lost the task (a worker died too often, or it was cancelled): not
         # stored, so the next run does it.
         plan.submitted.discard(ident)
@@ -657,26 +693,31 @@ def _drive(client, tasks: Iterator, accept: Callable, report: SweepReport, windo
         for done in ac.batches():
             finished = [f for f in done if f.status == "finished"]
             results = client.gather(finished, errors="skip") if finished else []
-            by_key = dict(zip((f.key for f in finished), results)) \
-                if len(results) == len(finished) else None
-            if by_key is None:
+            if len(results) == len(finished):
+                by_key = dict(zip((f.key for f in finished), results))
+            else:
                 # a result vanished between completion and gather: fetch one by one
                 by_key = {}
                 for f in finished:
                     with contextlib.suppress(Exception):
                         by_key[f.key] = f.result()
             for fut in done:
-                _, plan, ident, stamp = inflight.pop(fut.key)
-                result = by_key.get(fut.key)
-                if isinstance(result, RecordOutcome):
-                    accept(plan, result)
+                _, plan, members = inflight.pop(fut.key)
+                n_inflight[0] -= len(members)
+                outcomes = by_key.get(fut.key)
+                if isinstance(outcomes, list) and len(outcomes) == len(members) and all(
+                        isinstance(o, RecordOutcome) for o in outcomes):
+                    for outcome in outcomes:
+                        accept(plan, outcome)
                 else:
                     try:
                         exc = fut.exception() if fut.status == "error" else None
-                    except Exception as e:  # noqa: BLE001 - cancelled/lost: the reason
+                    except Exception as e:  # noqa: BLE001 - cancelled: its reason
                         exc = e
-                    lost(fut, plan, ident, stamp, exc if exc is not None else
-                         RuntimeError(f"task {fut.status}"))
+                    if exc is None:
+                        exc = RuntimeError(f"task {fut.status}")
+                    for ident, stamp in members:
+                        lost(plan, ident, stamp, exc)
                 fut.release()
             top_up(force=not inflight)
     finally:
