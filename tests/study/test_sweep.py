@@ -290,6 +290,23 @@ def test_bad_record_is_stored_with_reason(tmp_path, hebrides_specs):
     row = ds.isel(record=int(np.flatnonzero(ds["record_status"].values == "failed")[0]))
     assert np.all(np.isnan(row["cwr"].values))
 
+    # The user fixes the file (here: another half-hour's data) and runs the sweep again: the
+    # file is read again (new size and time stamp), stored under its new content, and its
+    # old failure no longer counts as one.
+    shutil.copy(hebrides_specs[3].partition("#")[0], bad)
+    out = subprocess.run(_sweep_cli([str(folder)], store, "--workers", "1"),
+                         capture_output=True, text=True, env=_env(), timeout=300)
+    assert out.returncode == 0, out.stderr
+    run = json.loads(out.stdout)["run"]
+    assert (run["n_done"], run["n_failed"], run["n_skipped"]) == (1, 0, 3)
+    summary = subprocess.run([PYTHON, "-m", "wectune", "sweep", "--summary", str(store),
+                              "--json"], capture_output=True, text=True, env=_env(), timeout=60)
+    data = json.loads(summary.stdout)
+    assert (data["records_done"], data["records_failed"], data["records_superseded"]) == \
+        (4, 0, 1)
+    assert data["groups"][0]["failures"] == []
+    assert open_sweep(store).sizes["record"] == 5      # the old failure is kept, not rewritten
+
 
 def test_study_report_from_sweep_store(tmp_path, reference):
     ref_store, _ = reference
@@ -302,3 +319,15 @@ def test_study_report_from_sweep_store(tmp_path, reference):
     assert "id='claims'" in html and "48 sea states" in html
     assert Path(paths["tables"]["metrics.csv"]).read_text().count("\n") == 1 + 48 * 16
     assert paths["figures"] and all(Path(p).is_file() for p in paths["figures"].values())
+    # a year's report can be cut to its first records in time order
+    out = subprocess.run([PYTHON, "-m", "wectune", "sweep", "--store", str(ref_store),
+                          "--report", str(tmp_path / "rep5"), "--max-records", "5", "--json"],
+                         capture_output=True, text=True, env=_env(), timeout=300)
+    assert out.returncode == 0, out.stderr
+    metrics = Path(json.loads(out.stdout)["tables"]["metrics.csv"]).read_text()
+    assert metrics.count("\n") == 1 + 5 * 16
+    assert "00h00Z" in metrics and "02h00Z" in metrics and "02h30Z" not in metrics
+    bad = subprocess.run([PYTHON, "-m", "wectune", "sweep", "--store", str(ref_store),
+                          "--report", str(tmp_path / "rep0"), "--max-records", "0"],
+                         capture_output=True, text=True, env=_env(), timeout=120)
+    assert bad.returncode == 2 and "--max-records" in bad.stderr and not (tmp_path / "rep0").exists()

@@ -29,9 +29,12 @@ class _Result:
 
 
 def fake_load(spec: str) -> SeaRecord:
-    """``fake:N`` -> a deterministic record; ``fake:unreadable`` -> DataError."""
+    """``fake:N`` -> a deterministic record; ``fake:unreadable`` -> DataError;
+    ``fake:buggy`` -> an unexpected error (a reader bug)."""
     if spec == "fake:unreadable":
         raise DataError(f"{spec}: not a record file")
+    if spec == "fake:buggy":
+        raise ValueError("day is out of range for month")
     seed = int(spec.split(":")[1].split("~")[0])  # fake:3~copy: the same content as fake:3
     z = np.random.default_rng(seed).standard_normal(256)
     return SeaRecord(z, 1.28, source=spec)
@@ -80,21 +83,23 @@ def test_failures_are_stored_and_rerun_skips_everything(tmp_path, client, load_o
     store = tmp_path / "s.zarr"
     # fake:3 listed twice, and once more under another name with the same content; with 3
     # records per task the failing fake:13 shares its task with fake:12 and fake:14
-    specs = [f"fake:{i}" for i in range(20)] + ["fake:unreadable", "fake:3", "fake:3~copy"]
+    specs = [f"fake:{i}" for i in range(20)] + ["fake:unreadable", "fake:3", "fake:3~copy",
+                                                "fake:buggy"]
     rep = _sweep(cfg, store, specs, client, window=3 * records_per_task, flush_records=4,
                  load_on=load_on, records_per_task=records_per_task)
-    assert (rep.n_done, rep.n_failed, rep.n_skipped, rep.n_lost) == (19, 2, 2, 0)
+    assert (rep.n_done, rep.n_failed, rep.n_skipped, rep.n_lost) == (19, 3, 2, 0)
     ds = open_sweep(store)
-    assert ds.sizes["record"] == 21
+    assert ds.sizes["record"] == 22
     reasons = dict(zip(ds["record_source"].values, ds["record_reason"].values))
     assert reasons["fake:13"] == "DataError: fake:13: 60 % of the samples are flagged"
     assert reasons["fake:unreadable"] == "DataError: fake:unreadable: not a record file"
+    assert reasons["fake:buggy"] == "ValueError: day is out of range for month"
     expected = float(np.sum(fake_load("fake:7").elevation_m ** 2))
     got = ds.isel(record=list(ds["record_source"].values).index("fake:7"))
     np.testing.assert_array_equal(got["energy_absorbed_J"].values, expected)
     again = _sweep(cfg, store, specs, client, load_on=load_on)
-    assert (again.n_skipped, again.n_done, again.n_failed) == (23, 0, 0)
-    assert open_sweep(store).sizes["record"] == 21
+    assert (again.n_skipped, again.n_done, again.n_failed) == (24, 0, 0)
+    assert open_sweep(store).sizes["record"] == 22
 
 
 @pytest.mark.parametrize("records_per_task", [1, 2])

@@ -91,6 +91,19 @@ def test_hebrides_flagged_sample_logged_and_filled(hebrides_dir):
     assert rec.quality.n_of_kind("missing_samples") == 1  # 2303 of 2304 rows
 
 
+def test_datawell_name_with_impossible_time_keeps_the_data(hebrides_dir, tmp_path):
+    """A time in the file name that is not a UTC time: no start time, said so; same data."""
+    src = next(hebrides_dir.glob("*T16h00Z.raw"))
+    bad = tmp_path / "buoy}2005-07-01T99h99Z.raw"
+    shutil.copy(src, bad)
+    rec, ref = load_record(str(bad)), load_record(str(src))
+    assert rec.start_time is None and ref.start_time is not None
+    assert [e.kind for e in rec.quality.entries].count("start_time") == 1
+    assert "'2005-07-01T99h99Z' is not a valid UTC time" in str(rec.quality.entries)
+    np.testing.assert_array_equal(rec.elevation_m, ref.elevation_m)
+    assert [r["spec"] for r in list_records(str(bad))] == [str(bad)]
+
+
 CDIP_2020 = "cdip-067-san-nicolas/067.20201225_1200.20201225_1600.nc"
 
 

@@ -65,8 +65,11 @@ def _print_summary(summary: dict) -> None:
     from rich.table import Table
 
     console = Console()
+    superseded = summary.get("records_superseded", 0)
     console.print(f"[bold]{summary['store']}[/]: records_done {summary['records_done']}, "
-                  f"records_failed {summary['records_failed']}")
+                  f"records_failed {summary['records_failed']}"
+                  + (f" (and {superseded} earlier failure(s) of sources stored since)"
+                     if superseded else ""))
     for g in summary["groups"]:
         params = g["parameters"] or "configuration as given"
         console.print(f"\n[bold]{g['group']}[/] ({params}): {g['records_done']} records done, "
@@ -113,6 +116,9 @@ def register(app: typer.Typer) -> None:
             None, "--summary", help="Print the summary of this store instead of running."),
         report: Optional[Path] = typer.Option(
             None, "--report", help="Write the study report of --store into this folder."),
+        max_records: Optional[int] = typer.Option(
+            None, "--max-records", help="With --report: only the first N successful records "
+                                        "in time order (a year's per-record tables are long)."),
         group: Optional[str] = typer.Option(
             None, "--group", help="Configuration group of the store (for --summary/--report)."),
         ship_records: bool = typer.Option(
@@ -133,7 +139,9 @@ def register(app: typer.Typer) -> None:
         if report is not None:
             from wectune.study.sweep_report import write_sweep_report
 
-            paths = write_sweep_report(store, report, group=group)
+            if max_records is not None and max_records < 1:
+                fail(f"--max-records must be at least 1, got {max_records}")
+            paths = write_sweep_report(store, report, group=group, max_records=max_records)
             print_json(paths) if as_json else typer.echo(f"report: {paths['report']}")
             return
         if not inputs:

@@ -240,7 +240,9 @@ def run_spec_task(spec: str, stamp: str, load_fn: Callable, cfg, run_fn: RunFn,
     """One task that reads its record on the worker, then runs like :func:`run_task`."""
     try:
         record = load_fn(spec)
-    except WectuneError as exc:
+    except Exception as exc:  # noqa: BLE001 - an unreadable record is stored, with its type
+        # (not only DataError: a reader's unexpected error must not take the other records
+        # of this task down with it)
         return RecordOutcome.failure(unreadable_key(spec), exc, {"source": spec}, stamp=stamp)
     return run_task(record, stamp, record.content_hash(), cfg, run_fn, context_fn)
 
@@ -455,7 +457,7 @@ def _client_tasks(specs: Iterable[str], plans: list[GroupPlan], load_fn: Callabl
             continue
         try:
             record = load_fn(spec)
-        except WectuneError as exc:
+        except Exception as exc:  # noqa: BLE001 - stored as failed, as on the workers
             key = unreadable_key(spec)
             for plan in todo:
                 on_unreadable(plan, RecordOutcome.failure(key, exc, {"source": spec},
@@ -762,11 +764,31 @@ def _combination_means(ds) -> list[dict]:
     return rows
 
 
+def current_failures(ds) -> tuple[np.ndarray, np.ndarray]:
+    """Slots of the failed records that still stand, and of those a later success replaced.
+
+    A failed file that the user fixes has new content, so it is stored again under a new key
+    and its old failure stays in the store (slots are never rewritten). A failure whose
+    source was committed successfully afterwards (a later slot, same source) is superseded:
+    it no longer counts as failed.
+    """
+    if ds.sizes.get("record", 0) == 0:
+        return np.array([], dtype=int), np.array([], dtype=int)
+    status = ds["record_status"].values
+    sources = [str(v) for v in ds["record_source"].values]
+    last_ok: dict[str, int] = {}
+    for i in np.flatnonzero(status == "ok"):
+        last_ok[sources[i]] = int(i)
+    failed = np.flatnonzero(status == "failed")
+    later_ok = np.array([last_ok.get(sources[i], -1) > i for i in failed], dtype=bool)
+    return failed[~later_ok], failed[later_ok]
+
+
 def summarize_group(store: SweepStore, group: SweepGroup, max_failures: int = 20) -> dict:
     """Per-combination means across a group's records, with done / failed counts."""
     ds = group.to_dataset(store.path)
     status = ds["record_status"].values if ds.sizes["record"] else np.array([])
-    failed = np.flatnonzero(status == "failed")
+    failed, superseded = current_failures(ds)
     ok_ds = ds.isel(record=np.flatnonzero(status == "ok"))
     return {
         "group": group.name,
@@ -775,6 +797,7 @@ def summarize_group(store: SweepStore, group: SweepGroup, max_failures: int = 20
         "wectune_version": group.meta.get("wectune_version"),
         "records_done": int(ok_ds.sizes["record"]),
         "records_failed": int(failed.size),
+        "records_superseded": int(superseded.size),
         "failures": [{"source": str(ds["record_source"].values[i]),
                       "record_key": str(ds["record_key"].values[i]),
                       "reason": str(ds["record_reason"].values[i])}
@@ -789,9 +812,11 @@ def summarize_store(path: str | os.PathLike, group: str | None = None) -> dict:
     Returns
     -------
     dict
-        ``store``, ``records_done``, ``records_failed`` (totals over the groups shown) and
-        ``groups``: one entry per configuration with ``parameters``, the counts, the first
-        failures with their reasons and ``combinations`` (mean cwr, energy_absorbed_J, p2a
+        ``store``, ``records_done``, ``records_failed`` (totals over the groups shown;
+        failures that a later success of the same source replaced count as
+        ``records_superseded`` instead, see :func:`current_failures`) and ``groups``: one
+        entry per configuration with ``parameters``, the counts, the first failures with
+        their reasons and ``combinations`` (mean cwr, energy_absorbed_J, p2a
         over the records of each estimator × controller × constraint, runs with status "ok").
     """
     store = SweepStore(path, create=False, read_only=True)
@@ -802,6 +827,7 @@ def summarize_store(path: str | os.PathLike, group: str | None = None) -> dict:
     return {"store": str(path),
             "records_done": sum(p["records_done"] for p in parts),
             "records_failed": sum(p["records_failed"] for p in parts),
+            "records_superseded": sum(p["records_superseded"] for p in parts),
             "groups": parts}
 
 

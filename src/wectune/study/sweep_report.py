@@ -16,6 +16,7 @@ import xarray as xr
 
 from wectune.errors import DataError
 from wectune.study.study import make_unique
+from wectune.study.sweep import current_failures
 from wectune.study.sweep_store import SweepStore
 
 
@@ -71,7 +72,7 @@ def write_sweep_report(store_path: str | os.PathLike, out: str | os.PathLike, *,
     store = SweepStore(store_path, create=False, read_only=True)
     grp = store.find(group)
     raw = grp.to_dataset(store.path)
-    failed = np.flatnonzero(raw["record_status"].values == "failed")
+    failed, _ = current_failures(raw)
     skipped = [{"record": str(raw["record_source"].values[i]),
                 "reason": str(raw["record_reason"].values[i])} for i in failed]
     ds = sweep_as_study_dataset(raw, max_records)

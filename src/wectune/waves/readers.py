@@ -220,7 +220,14 @@ def read_datawell_raw(path: Path) -> RawSeries:
     station = ""
     m = _DATAWELL_NAME.search(path.name)
     if m:
-        start = np.datetime64(f"{m.group(1)}T{m.group(2)}:{m.group(3)}:00", "us")
+        stamp = f"{m.group(1)}T{m.group(2)}:{m.group(3)}:00"
+        try:
+            start = np.datetime64(stamp, "us")
+        except ValueError:
+            # The data do not depend on it: keep the record, say why it has no start time.
+            log.add("start_time", 0.0, n / DATAWELL_FS_HZ, n, "unknown",
+                    f"the file name's time {m.group(0)!r} is not a valid UTC time "
+                    f"({stamp}); the record has no start time")
         station = path.name[:m.start()].rstrip("}_-{ ")
         nominal = int(round(DEFAULT_BLOCK_S * DATAWELL_FS_HZ))
         if n < nominal:
