@@ -208,12 +208,15 @@ def test_crash_while_writing_leaves_no_output(tmp_path, monkeypatch):
     assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
 
 
-def test_ctrl_c_leaves_no_corrupt_output(tmp_path):
+def test_ctrl_c_leaves_no_corrupt_output(tmp_path, hebrides_dir):
     out = tmp_path / "out"
     env = dict(os.environ, WECTUNE_CACHE_DIR=str(tmp_path / "cache"))
+    # 48 records, so the study is still running (records, then 48 sea states of figures)
+    # well after the interrupt, however fast the machine: the default study's seven records
+    # take under a second now, too short a target for a signal sent from outside.
     proc = subprocess.Popen([sys.executable, "-m", "wectune", "study", "--out", str(out),
-                             "--no-progress", "--jobs", "2"], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                             "--records", str(hebrides_dir), "--no-progress", "--jobs", "2"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(tmp_path.glob(".out.partial-*")):
         if proc.poll() is not None:
@@ -222,7 +225,7 @@ def test_ctrl_c_leaves_no_corrupt_output(tmp_path):
     time.sleep(0.5)  # inside the record runs
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode != 0, err
+    assert proc.returncode == 130, err
     assert not out.exists()
     assert not list(tmp_path.glob(".out.partial-*")), "staging folder left behind"
 

@@ -256,3 +256,28 @@ def test_task_lost_by_the_cluster_is_not_stored_and_rerun_does_it(tmp_path, clie
     assert open_sweep(store).sizes["record"] == 0
     rep = _sweep(cfg, store, ["fake:1", "fake:2"], client)
     assert (rep.n_done, rep.n_skipped) == (2, 0)
+
+
+def test_local_cluster_does_not_want_port_8787():
+    """Another Dask (a notebook's dashboard, say) often holds 8787: ours takes a free port
+    and stays quiet about it."""
+    import socket
+    import warnings
+
+    from wectune.study.sweep import dask_client
+
+    held = socket.socket()
+    try:
+        held.bind(("", 8787))
+        held.listen()
+    except OSError:
+        pass  # already taken by someone else: the same situation
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UserWarning)
+            with dask_client(None, 1) as c:
+                port = c.scheduler_info()["services"].get("dashboard")
+                assert c.submit(sum, [1, 2]).result() == 3
+    finally:
+        held.close()
+    assert port != 8787

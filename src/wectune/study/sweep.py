@@ -422,8 +422,12 @@ def dask_client(scheduler: str | None, n_workers: int) -> Iterator[Any]:
     # the nanny's one-thread BLAS settings.
     with dask.config.set({"distributed.worker.profile.enabled": False,
                           "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        # Without a dashboard the scheduler still serves its small HTTP API, on port 8787
+        # unless told otherwise; a random port avoids the "port already in use" warning when
+        # another Dask (a notebook's, say) holds 8787.
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=None, silence_logs=logging.ERROR,
+                               scheduler_kwargs={"dashboard_address": ":0"})
     try:
         client = Client(cluster)
         try:
