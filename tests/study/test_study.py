@@ -208,15 +208,20 @@ def test_crash_while_writing_leaves_no_output(tmp_path, monkeypatch):
     assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
 
 
-def test_ctrl_c_leaves_no_corrupt_output(tmp_path, hebrides_dir):
+def _default_sigint() -> None:
+    # A job started in the background by a non-interactive shell (nohup, `cmd &`, some CI
+    # runners) inherits SIGINT ignored, and an ignored signal stays ignored across exec:
+    # Python then installs no KeyboardInterrupt handler. Ctrl-C is what is tested here.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def test_ctrl_c_leaves_no_corrupt_output(tmp_path):
     out = tmp_path / "out"
     env = dict(os.environ, WECTUNE_CACHE_DIR=str(tmp_path / "cache"))
-    # 48 records, so the study is still running (records, then 48 sea states of figures)
-    # well after the interrupt, however fast the machine: the default study's seven records
-    # take under a second now, too short a target for a signal sent from outside.
     proc = subprocess.Popen([sys.executable, "-m", "wectune", "study", "--out", str(out),
-                             "--records", str(hebrides_dir), "--no-progress", "--jobs", "2"],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                             "--no-progress", "--jobs", "2"], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=_default_sigint)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(tmp_path.glob(".out.partial-*")):
         if proc.poll() is not None:
