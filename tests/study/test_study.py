@@ -215,20 +215,28 @@ def _default_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def test_ctrl_c_leaves_no_corrupt_output(tmp_path):
+@pytest.mark.parametrize("how", ["ctrl-c", "sigterm", "sigterm-to-the-group"])
+def test_ctrl_c_leaves_no_corrupt_output(tmp_path, how):
+    """Ctrl-C, or a batch system's SIGTERM (to the study or to its whole process group):
+    exit code 130, no output folder, no staging folder left."""
     out = tmp_path / "out"
     env = dict(os.environ, WECTUNE_CACHE_DIR=str(tmp_path / "cache"))
     proc = subprocess.Popen([sys.executable, "-m", "wectune", "study", "--out", str(out),
                              "--no-progress", "--jobs", "2"], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=_default_sigint)
+                            preexec_fn=_default_sigint, start_new_session=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(tmp_path.glob(".out.partial-*")):
         if proc.poll() is not None:
             pytest.fail(f"study ended before it could be interrupted: {proc.communicate()}")
         time.sleep(0.05)
     time.sleep(0.5)  # inside the record runs
-    proc.send_signal(signal.SIGINT)
+    if how == "ctrl-c":
+        proc.send_signal(signal.SIGINT)
+    elif how == "sigterm":
+        proc.send_signal(signal.SIGTERM)
+    else:
+        os.killpg(proc.pid, signal.SIGTERM)      # the study and its pool's workers
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert not out.exists()

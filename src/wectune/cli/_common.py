@@ -1,8 +1,10 @@
 """Helpers shared by the CLI commands: error reporting, JSON output."""
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import signal
 import sys
 from typing import Any
 
@@ -58,3 +60,20 @@ def run_app(app: typer.Typer, argv: list[str]) -> int:
         typer.echo("wectune: interrupted", err=True)
         return 130
     return 0
+
+
+@contextlib.contextmanager
+def stop_signals_interrupt():
+    """Ctrl-C (SIGINT) and SIGTERM (a batch system stopping the job) both end the command as
+    an interrupt, so its clean-up runs (a sweep commits what arrived, a study removes its
+    staging folder) and it exits with code 130. SIGINT is set explicitly because a shell
+    starts background jobs with it ignored."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)

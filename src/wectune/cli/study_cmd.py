@@ -6,7 +6,7 @@ from typing import List, Optional
 
 import typer
 
-from wectune.cli._common import fail, print_json
+from wectune.cli._common import fail, print_json, stop_signals_interrupt
 
 
 def _study(
@@ -62,8 +62,9 @@ def _study(
         cfg = cfg.with_records(list(records))
     from wectune.study.study import run_study
 
-    result = run_study(cfg, out, jobs=jobs, use_cache=cache, overwrite=overwrite,
-                       progress=progress and not json_out, config_text=text)
+    with stop_signals_interrupt():
+        result = run_study(cfg, out, jobs=jobs, use_cache=cache, overwrite=overwrite,
+                           progress=progress and not json_out, config_text=text)
     if result.note:
         typer.echo(f"wectune: note: {result.note}", err=True)
     for s in result.skipped:

@@ -6,15 +6,13 @@
 """
 from __future__ import annotations
 
-import contextlib
 import math
-import signal
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from wectune.cli._common import fail, print_json
+from wectune.cli._common import fail, print_json, stop_signals_interrupt
 
 _HELP = ("Run every record (x estimator parameter grid point) on a Dask cluster into a Zarr "
          "store; resumable: a re-run does only what the store does not hold yet.\n\n"
@@ -36,22 +34,6 @@ def _config_and_specs(inputs: list[str]):
         cfg = cfg.with_records([str(Path(r).resolve()) if Path(r.partition("#")[0]).exists()
                                 else r for r in records])
     return cfg, resolve_records(cfg)
-
-
-@contextlib.contextmanager
-def _stop_signals_interrupt():
-    """Ctrl-C (SIGINT) and SIGTERM (a batch system stopping the job) end the sweep the same
-    way: results that arrived are committed first. SIGINT is set explicitly because a shell
-    starts background jobs with it ignored."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
 
 
 def _fmt(value, digits: int = 3) -> str:
@@ -154,7 +136,7 @@ def register(app: typer.Typer) -> None:
             fail(f"--commit-every must be a positive number of seconds, got {commit_every}")
         cfg, specs = _config_and_specs(list(inputs))
         grid = sw.load_param_grid(param_grid, cfg) if param_grid is not None else None
-        with _stop_signals_interrupt():
+        with stop_signals_interrupt():
             rep = sw.run_sweep(cfg, store, specs, grid=grid, scheduler=scheduler,
                                n_workers=workers, window=window, progress=progress,
                                flush_seconds=commit_every, records_per_task=records_per_task,

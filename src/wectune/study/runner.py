@@ -423,7 +423,11 @@ _WORKER: dict = {}
 
 def _worker_init(cfg, db, rss, db_hash, code, use_cache) -> None:
     # The parent handles Ctrl-C and stops the pool; a worker must not die half-way on its own.
+    # SIGTERM (a batch system ending the job, often sent to the whole process group) keeps
+    # its default in a worker: the worker just ends, and the parent's handler (the CLI's)
+    # stops the pool and removes the staging folder.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _WORKER.update(cfg=cfg, db=db, rss=rss, db_hash=db_hash, code=code, use_cache=use_cache)
 
 
