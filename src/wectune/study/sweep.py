@@ -644,8 +644,6 @@ def _drive(client, tasks: Iterator, accept: Callable, report: SweepReport, windo
     """
     from distributed import as_completed
 
-    if records_per_task < 1:
-        raise ConfigError(f"records_per_task must be at least 1, got {records_per_task}")
     if window is None:
         n_workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
         window = 4 * records_per_task * n_workers
