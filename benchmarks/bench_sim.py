@@ -68,13 +68,15 @@ def tracking_estimate(fe: xr.DataArray) -> np.ndarray:
 
 
 def time_runs(fe, db, rss, controller, omega, repeats: int) -> tuple[float, dict]:
+    """Median wall time of one run from the raw force and ω̂ (gains computed in the run)."""
+    from wectune.control import pto_gains
     from wectune.sim import simulate
 
-    simulate(fe, db, controller, omega_hat=omega, fmax_N=5e5, rss=rss)  # warm caches
+    simulate(fe, db, pto_gains(controller, omega, db), fmax_N=5e5, rss=rss)  # warm caches
     walls, res = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        res = simulate(fe, db, controller, omega_hat=omega, fmax_N=5e5, rss=rss)
+        res = simulate(fe, db, pto_gains(controller, omega, db), fmax_N=5e5, rss=rss)
         walls.append(time.perf_counter() - t0)
     return statistics.median(walls), res.metrics
 
@@ -82,11 +84,11 @@ def time_runs(fe, db, rss, controller, omega, repeats: int) -> tuple[float, dict
 def record_combinations(fe, db, rss, repeats: int) -> dict:
     """Cost of one record's 16 runs (4 ω̂ series × 2 controllers × 2 limits), two ways.
 
-    ``per_call``: each run passes the raw force and ω̂ to ``simulate`` (the force is
-    validated and upsampled, the gains computed, on every call). ``prepared``: the force is
-    prepared once per record (``prepare_force``) and the gains once per (estimate,
-    controller) (``pto_gains`` passed as ``schedule``), shared by both limits. The two must
-    give identical metrics.
+    ``per_call``: each run passes the raw force to ``simulate`` with gains computed from ω̂
+    for that run (the force is validated and upsampled, the gains computed, on every call).
+    ``prepared``: the force is prepared once per record (``prepare_force``) and the gains
+    once per (estimate, controller) (``pto_gains``), shared by both limits. ``batched``: as
+    ``prepared``, in one ``simulate_many`` pass. The three must give identical metrics.
     """
     from wectune.control import pto_gains
     from wectune.sim import prepare_force, simulate, simulate_many
@@ -100,7 +102,7 @@ def record_combinations(fe, db, rss, repeats: int) -> dict:
               for k in (None, 5e5)]
 
     def per_call() -> list[dict]:
-        return [simulate(fe, db, c, omega_hat=omegas[w], fmax_N=k, rss=rss).metrics
+        return [simulate(fe, db, pto_gains(c, omegas[w], db), fmax_N=k, rss=rss).metrics
                 for w, c, k in combos]
 
     def prepared() -> list[dict]:
@@ -109,7 +111,7 @@ def record_combinations(fe, db, rss, repeats: int) -> dict:
         for w, c, k in combos:
             if (w, c) not in gains:
                 gains[(w, c)] = pto_gains(c, omegas[w], db)
-            out.append(simulate(force, db, schedule=gains[(w, c)], fmax_N=k, rss=rss).metrics)
+            out.append(simulate(force, db, gains[(w, c)], fmax_N=k, rss=rss).metrics)
         return out
 
     def batched() -> list[dict]:
@@ -188,9 +190,11 @@ def main(argv=None) -> int:
                             "energy_absorbed_J": metrics["energy_absorbed_J"]}
 
     # Reference on the same grid and gains (taken from wectune's time series).
+    from wectune.control import pto_gains
     from wectune.sim import simulate
 
-    res = simulate(fe, db, "passive", omega_hat=omega, fmax_N=5e5, rss=rss, timeseries=True)
+    res = simulate(fe, db, pto_gains("passive", omega, db), fmax_N=5e5, rss=rss,
+                   timeseries=True)
     ts = res.timeseries
     t0 = time.perf_counter()
     ref = direct_convolution_run(ts["excitation_force_N"].values, res.metrics["dt_s"], db,

@@ -56,11 +56,10 @@ def _runs(db, w):
 def test_each_run_is_bit_identical_to_simulate(db, rss, sea):
     force, w = sea
     runs = _runs(db, w)
-    batch = simulate_many(force, db, runs, rss=rss, wave_power_W_per_m=30e3, x_limit_m=1e3)
+    batch = simulate_many(force, db, runs, rss=rss, x_limit_m=1e3)
     assert len(batch) == len(runs)
     for i, ((gains, fmax), res) in enumerate(zip(runs, batch)):
-        one = simulate(force, db, schedule=gains, fmax_N=fmax, rss=rss,
-                       wave_power_W_per_m=30e3, x_limit_m=1e3)
+        one = simulate(force, db, gains, fmax_N=fmax, rss=rss, x_limit_m=1e3)
         _same_metrics(one.metrics, res.metrics, f"run {i}")
         assert res.timeseries is None
     statuses = [r.metrics["status"] for r in batch]
@@ -89,7 +88,7 @@ def test_all_runs_diverging_stops_early_and_reports_each(db, rss, sea):
     assert all(r.metrics["status"] == "diverged" for r in res)
     assert t[1] < t[0]  # stronger negative damping blows up sooner
     for (gains, fmax), r in zip(bad, res):
-        one = simulate(force, db, schedule=gains, fmax_N=fmax, rss=rss, x_limit_m=1e3)
+        one = simulate(force, db, gains, fmax_N=fmax, rss=rss, x_limit_m=1e3)
         _same_metrics(one.metrics, r.metrics, "diverged")
 
 

@@ -2,13 +2,11 @@
 from __future__ import annotations
 
 import json
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import xarray as xr
 
-import wectune.waves
 from wectune.cli import main
 
 REQUIRED_KEYS = ("cwr", "energy_absorbed_J", "mean_power_W", "wave_power_W_per_m", "p2a",
@@ -29,36 +27,13 @@ def test_bad_options_exit_2_with_one_line(capsys, args, match):
     assert match in err and err.count("\n") == 1 and "Traceback" not in err
 
 
-@pytest.fixture
-def regular_record(monkeypatch):
-    """The sea-record stage replaced by a regular wave (H = 2 m, T = 8 s) at 1.28 Hz.
-
-    Keeps these tests on the CLI layer: options, the ω̂ the PTO is tuned to, JSON, files.
-    """
-    fs = 1.28
-    omega = 2 * np.pi / 8
-    t = np.arange(int(600 * fs)) / fs
-    rec = SimpleNamespace(elevation_m=np.cos(omega * t), fs_hz=fs, dt_s=1 / fs,
-                          duration_s=t.size / fs, source="regular:H=2,T=8")
-
-    def excitation_force(rec_, db, dt_s=None):
-        he = complex(db.excitation_N_per_m(omega))
-        return xr.DataArray(np.real(he * np.exp(1j * omega * t)), coords={"time": t},
-                            dims="time", attrs={"units": "N"})
-
-    stats = {"Hs_m": 2.0, "omega_p": omega, "omega_e": omega, "omega_1": omega,
-             "wave_power_W_per_m": 1025 * 9.81**2 * 8 * 1.0 / (32 * np.pi)}
-    monkeypatch.setattr(wectune.waves, "load_record", lambda spec: rec, raising=False)
-    monkeypatch.setattr(wectune.waves, "excitation_force", excitation_force, raising=False)
-    monkeypatch.setattr(wectune.waves, "sea_state_statistics", lambda r, db=None: stats,
-                        raising=False)
-    return stats
+REGULAR = "regular:H=2,T=8,duration=600"
 
 
-def test_json_output_and_timeseries(regular_record, tmp_path, capsys):
+def test_json_output_and_timeseries(tmp_path, capsys):
     out = tmp_path / "ts.nc"
-    code = main(["simulate", "regular:H=2,T=8", "--estimator", "const:0.7854",
-                 "--controller", "reactive", "--fmax", "none", "--json",
+    code = main(["simulate", REGULAR, "--estimator", "const:0.7854",
+                 "--controller", "Reactive", "--fmax", "none", "--json",
                  "--timeseries", str(out)])
     captured = capsys.readouterr()
     assert code == 0, captured.err
@@ -71,35 +46,51 @@ def test_json_output_and_timeseries(regular_record, tmp_path, capsys):
     # because the machine is shared — speed itself is measured in benchmarks/.
     assert 0 < payload["elapsed_s"] < 3.0
     # Reactive control at the wave frequency: P̄ → |Fe|²/(8B) (transient from rest included,
-    # so only a bound here; the 1 % check is in test_theory).
+    # so only a bound here; the 1 % check is in test_theory). CWR is the pipeline's:
+    # mean power over the body's width (2 r = 10 m) times the record's wave power.
     assert payload["cwr"] > 0 and payload["mean_power_W"] > 0
     assert payload["cwr"] == pytest.approx(
-        payload["mean_power_W"] / (10.0 * regular_record["wave_power_W_per_m"]), rel=1e-12)
+        payload["mean_power_W"] / (10.0 * payload["wave_power_W_per_m"]), rel=1e-12)
     with xr.open_dataset(out) as ds:
         assert ds["position_m"].attrs["units"] == "m"
+        assert ds["velocity_m_s"].attrs["units"] == "m/s"
         assert ds.attrs["estimator"] == "const:0.7854"
+        assert ds.attrs["controller"] == "reactive"
 
 
-def test_default_fmax_is_500_kN(regular_record, capsys):
-    code = main(["simulate", "regular:H=2,T=8", "--estimator", "const:wp",
-                 "--controller", "passive", "--json"])
+def test_default_fmax_is_500_kN(capsys):
+    code = main(["simulate", REGULAR, "--estimator", "const:wp", "--controller", "passive",
+                 "--json"])
     payload = json.loads(capsys.readouterr().out)
     assert code == 0
     assert payload["fmax_N"] == 5e5
-    assert payload["estimator"] == "const:wp"
-    assert payload["omega_const_rad_s"] == pytest.approx(2 * np.pi / 8)
+    assert payload["estimator"] == "const:omega_p"
+    assert payload["omega_const_rad_s"] == pytest.approx(2 * np.pi / 8, rel=0.01)
     assert payload["max_force_N"] <= 5e5 * (1 + 1e-9)
 
 
-def test_tracking_estimator_runs_on_the_force(regular_record, capsys):
-    code = main(["simulate", "regular:H=2,T=8", "--estimator", "ekf",
-                 "--controller", "passive", "--json"])
+def test_tracking_estimator_runs_on_the_force(capsys):
+    code = main(["simulate", REGULAR, "--estimator", "EKF", "--controller", "passive",
+                 "--json"])
     captured = capsys.readouterr()
     assert code == 0, captured.err
     payload = json.loads(captured.out)
     assert payload["estimator"] == "ekf" and payload["status"] == "ok"
-    # On a regular wave the EKF settles on its frequency (mean within 5 %, start-up included).
+    # On a regular wave the EKF settles on its frequency (mean after 60 s within 5 %).
     assert payload["omega_hat_mean_rad_s"] == pytest.approx(2 * np.pi / 8, rel=0.05)
+    assert payload["mean_after_s"] == 60.0
+
+
+def test_estimator_parameters_reach_the_estimator(capsys):
+    base = ["simulate", REGULAR, "--estimator", "fll", "--controller", "passive", "--json"]
+    assert main(base) == 0
+    default = json.loads(capsys.readouterr().out)
+    assert main(base + ["--param", "gamma=0.05"]) == 0
+    slow = json.loads(capsys.readouterr().out)
+    assert slow["omega_hat_mean_rad_s"] != default["omega_hat_mean_rad_s"]
+    assert main(base + ["--param", "no_such=1"]) == 2
+    err = capsys.readouterr().err
+    assert "no_such" in err and err.count("\n") == 1
 
 
 def test_end_to_end_on_a_builtin_regular_wave(capsys):

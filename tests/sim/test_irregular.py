@@ -14,19 +14,18 @@ from .conftest import irregular_force
 RECORD_DT_S = 0.78125  # a 1.28 Hz buoy record
 
 
-def varying_estimate(fe: xr.DataArray, mean: float = 0.8) -> xr.DataArray:
+def varying_estimate(fe: xr.DataArray, mean: float = 0.8) -> np.ndarray:
     """A frequency estimate that wanders like a tracker's, on the force's grid."""
     t = fe["time"].values
-    w = mean + 0.08 * np.sin(2 * np.pi * t / 173.0) + 0.03 * np.sin(2 * np.pi * t / 37.0)
-    return xr.DataArray(w, coords={"time": t}, dims="time")
+    return mean + 0.08 * np.sin(2 * np.pi * t / 173.0) + 0.03 * np.sin(2 * np.pi * t / 37.0)
 
 
 @pytest.mark.parametrize("controller,fmax", [("passive", 5e5), ("passive", 1.5e5),
                                              ("reactive", None), ("reactive", 3e5)])
 def test_energy_balance(db, rss, controller, fmax):
     fe = irregular_force(db, 1800.0, RECORD_DT_S, hs_m=2.0)
-    res = simulate(fe, db, controller, omega_hat=varying_estimate(fe), fmax_N=fmax, rss=rss,
-                   timeseries=True)
+    res = simulate(fe, db, pto_gains(controller, varying_estimate(fe), db), fmax_N=fmax,
+                   rss=rss, timeseries=True)
     m = res.metrics
     assert m["status"] == "ok"
     # ∫fe ẋ dt = E_pto + E_radiated + ΔE_stored, recomputed here from the time series.
@@ -49,7 +48,7 @@ def test_state_space_matches_direct_convolution(db, rss, controller, fmax):
     dt = 0.1
     fe = irregular_force(db, 600.0, dt, hs_m=2.0, seed=11)
     what = varying_estimate(fe)
-    res = simulate(fe, db, controller, omega_hat=what, fmax_N=fmax, dt_s=dt, rss=rss,
+    res = simulate(fe, db, pto_gains(controller, what, db), fmax_N=fmax, dt_s=dt, rss=rss,
                    timeseries=True)
     ts = res.timeseries
     ref = direct_convolution_run(fe.values, dt, db, ts["damping_N_s_per_m"].values,
@@ -67,7 +66,8 @@ def test_state_space_matches_direct_convolution(db, rss, controller, fmax):
 def test_saturation_bounds_the_force(db, rss, controller):
     fmax = 1e5
     fe = irregular_force(db, 900.0, RECORD_DT_S, hs_m=2.5)
-    res = simulate(fe, db, controller, omega_hat=0.8, fmax_N=fmax, rss=rss, timeseries=True)
+    schedule = pto_gains(controller, 0.8, db)
+    res = simulate(fe, db, schedule, fmax_N=fmax, rss=rss, timeseries=True)
     ts = res.timeseries
     fd, fs = ts["pto_damping_force_N"].values, ts["pto_spring_force_N"].values
     tol = 1e-9 * fmax
@@ -78,7 +78,7 @@ def test_saturation_bounds_the_force(db, rss, controller):
         assert np.all(np.abs(fd) <= fmax + tol) and np.all(np.abs(fs) <= fmax + tol)
         assert res.metrics["n_saturated_spring"] > 0
     assert res.metrics["n_saturated_damping"] > 0  # the constraint is active
-    unconstrained = simulate(fe, db, controller, omega_hat=0.8, fmax_N=None, rss=rss)
+    unconstrained = simulate(fe, db, schedule, fmax_N=None, rss=rss)
     assert unconstrained.metrics["max_force_N"] > 1.5 * fmax
 
 
@@ -86,9 +86,9 @@ def test_saturation_bounds_the_force(db, rss, controller):
                                              ("reactive", 5e5), ("reactive", None)])
 def test_halving_dt_changes_energy_by_less_than_0p2_percent(db, rss, controller, fmax):
     fe = irregular_force(db, 1800.0, RECORD_DT_S, hs_m=2.0, omega_p=0.9, seed=5)
-    what = varying_estimate(fe, 0.9)
-    coarse = simulate(fe, db, controller, omega_hat=what, fmax_N=fmax, dt_s=0.1, rss=rss)
-    fine = simulate(fe, db, controller, omega_hat=what, fmax_N=fmax, dt_s=0.05, rss=rss)
+    schedule = pto_gains(controller, varying_estimate(fe, 0.9), db)
+    coarse = simulate(fe, db, schedule, fmax_N=fmax, dt_s=0.1, rss=rss)
+    fine = simulate(fe, db, schedule, fmax_N=fmax, dt_s=0.05, rss=rss)
     assert coarse.metrics["dt_s"] == pytest.approx(2 * fine.metrics["dt_s"])
     assert coarse.metrics["dt_s"] <= 0.1
     e0, e1 = coarse.metrics["energy_absorbed_J"], fine.metrics["energy_absorbed_J"]

@@ -44,28 +44,29 @@ def sea(db):
 
 @pytest.mark.parametrize("controller", ["passive", "reactive"])
 @pytest.mark.parametrize("fmax_N", [None, 2e5])
-@pytest.mark.parametrize("kind", ["dataset", "array", "constant", "other-grid"])
+@pytest.mark.parametrize("kind", ["dataset", "array", "constant"])
 def test_prepared_force_gives_identical_metrics(db, rss, sea, controller, fmax_N, kind):
     fe, w, est = sea
-    omega = {"dataset": est, "array": w, "constant": 0.75,
-             "other-grid": xr.DataArray(w[::3], coords={"time": fe["time"].values[::3]},
-                                        dims="time")}[kind]
+    omega = {"dataset": est["omega_rad_s"].values, "array": w, "constant": 0.75}[kind]
     prepared = prepare_force(fe)
-    raw = simulate(fe, db, controller, omega_hat=omega, fmax_N=fmax_N, rss=rss)
+    raw = simulate(fe, db, pto_gains(controller, omega, db), fmax_N=fmax_N, rss=rss)
     for _ in range(2):  # reused: the prepared force is not consumed or changed by a run
-        again = simulate(prepared, db, controller, omega_hat=omega, fmax_N=fmax_N, rss=rss)
+        again = simulate(prepared, db, pto_gains(controller, omega, db), fmax_N=fmax_N,
+                         rss=rss)
         _same_metrics(raw.metrics, again.metrics)
     if fmax_N is not None and controller == "passive" and kind == "dataset":
         assert raw.metrics["n_saturated_damping"] > 0  # the limit is active in this case
-    # The dropout at sample 10 is on the force-grid series only (not on every third sample).
+    # The dropout at sample 10 is in the series only (not in the constant).
     assert raw.metrics["n_clamped"] == (1 if kind in ("dataset", "array") else 0)
 
 
 def test_prepared_force_gives_identical_time_series(db, rss, sea):
     fe, _, est = sea
-    a = simulate(fe, db, "reactive", omega_hat=est, fmax_N=3e5, rss=rss, timeseries=True)
-    b = simulate(prepare_force(fe), db, "reactive", omega_hat=est, fmax_N=3e5, rss=rss,
+    omega = est["omega_rad_s"].values
+    a = simulate(fe, db, pto_gains("reactive", omega, db), fmax_N=3e5, rss=rss,
                  timeseries=True)
+    b = simulate(prepare_force(fe), db, pto_gains("reactive", omega, db), fmax_N=3e5,
+                 rss=rss, timeseries=True)
     xr.testing.assert_identical(a.timeseries, b.timeseries)
     b.timeseries["excitation_force_N"].values[0] = 1.0  # a user's copy, not the cache
 
@@ -87,12 +88,13 @@ def test_prepared_force_is_read_only_and_on_the_simulation_grid(sea):
 def test_prepared_force_with_another_step_is_prepared_again(db, rss, sea):
     fe, w, _ = sea
     p = prepare_force(fe, dt_s=0.1)
-    a = simulate(fe, db, "passive", omega_hat=w, dt_s=0.05, rss=rss)
-    b = simulate(p, db, "passive", omega_hat=w, dt_s=0.05, rss=rss)
+    schedule = pto_gains("passive", w, db)
+    a = simulate(fe, db, schedule, dt_s=0.05, rss=rss)
+    b = simulate(p, db, schedule, dt_s=0.05, rss=rss)
     assert b.metrics["dt_s"] == pytest.approx(RECORD_DT_S / 16, rel=1e-15)
     _same_metrics(a.metrics, b.metrics)
     # Without dt_s, a prepared force keeps the step it was prepared for.
-    c = simulate(prepare_force(fe, dt_s=0.05), db, "passive", omega_hat=w, rss=rss)
+    c = simulate(prepare_force(fe, dt_s=0.05), db, schedule, rss=rss)
     _same_metrics(a.metrics, c.metrics)
 
 
@@ -102,10 +104,10 @@ def test_gains_computed_once_give_the_same_run(db, rss, sea, controller):
     p = prepare_force(fe)
     schedule = pto_gains(controller, w, db)
     for fmax_N in (None, 2e5):
-        a = simulate(fe, db, controller, omega_hat=w, fmax_N=fmax_N, rss=rss)
-        b = simulate(p, db, schedule=schedule, fmax_N=fmax_N, rss=rss)
+        a = simulate(fe, db, pto_gains(controller, w, db), fmax_N=fmax_N, rss=rss)
+        b = simulate(p, db, schedule, fmax_N=fmax_N, rss=rss)
         _same_metrics(a.metrics, b.metrics)
-        assert math.isfinite(b.metrics["omega_hat_mean_rad_s"])
+        assert math.isfinite(b.metrics["energy_absorbed_J"])
         assert b.metrics["n_clamped"] == 1
 
 

@@ -5,11 +5,10 @@ import math
 
 import numpy as np
 import pytest
-import xarray as xr
 
-from wectune.control import PTOSchedule
+from wectune.control import PTOSchedule, pto_gains
 from wectune.errors import ParameterError
-from wectune.sim import simulate
+from wectune.sim import METRICS, simulate
 from wectune.sim.discretise import discrete_system
 from wectune.sim.resample import simulation_step, upsample_band_limited
 
@@ -18,24 +17,35 @@ from .conftest import force_array, irregular_force, regular_force
 RECORD_DT_S = 0.78125
 
 
-def test_estimates_are_held_causally(db, rss):
+def test_gains_on_the_force_grid_are_held_causally(db, rss):
     fe = irregular_force(db, 120.0, RECORD_DT_S)
-    t_est = np.arange(0.0, 120.0, 2.5)
-    w = 0.6 + 0.01 * np.arange(t_est.size)
-    est = xr.DataArray(w, coords={"time": t_est}, dims="time")
-    res = simulate(fe, db, "passive", omega_hat=est, rss=rss, timeseries=True)
+    t_in = fe["time"].values
+    w = 0.6 + 0.002 * np.arange(t_in.size)
+    schedule = pto_gains("reactive", w, db)
+    res = simulate(fe, db, schedule, rss=rss, timeseries=True)
+    factor = round(RECORD_DT_S / res.metrics["dt_s"])
+    assert factor == 8
     ts = res.timeseries
     t = ts["time"].values
-    held = ts["omega_hat_rad_s"].values
-    # At each simulation time the latest estimate at or before it (never a future one).
-    k = np.searchsorted(t_est, t + 1e-9, side="right") - 1
-    np.testing.assert_array_equal(held, w[np.maximum(k, 0)])
+    assert t.size == (t_in.size - 1) * factor + 1
+    # At each simulation time the gains of the latest input sample at or before it (never a
+    # future one): each input sample's gains are held for `factor` simulation steps.
+    k = np.searchsorted(t_in, t + 1e-9, side="right") - 1
+    np.testing.assert_array_equal(k, np.minimum(np.arange(t.size) // factor, t_in.size - 1))
+    for name, gains in (("damping_N_s_per_m", schedule.damping_N_s_per_m),
+                        ("stiffness_N_per_m", schedule.stiffness_N_per_m),
+                        ("omega_hat_rad_s", schedule.omega_used_rad_s)):
+        held = ts[name].values
+        np.testing.assert_array_equal(held, gains[k], err_msg=name)
+        np.testing.assert_array_equal(held[:-1].reshape(-1, factor),
+                                      np.repeat(gains[:-1, None], factor, axis=1),
+                                      err_msg=name)
 
 
 def test_estimates_on_the_force_grid_are_held_over_whole_steps(db, rss):
     fe = irregular_force(db, 60.0, RECORD_DT_S)
     w = np.linspace(0.7, 0.9, fe.size)
-    res = simulate(fe, db, "reactive", omega_hat=w, rss=rss, timeseries=True)
+    res = simulate(fe, db, pto_gains("reactive", w, db), rss=rss, timeseries=True)
     factor = round(RECORD_DT_S / res.metrics["dt_s"])
     assert factor == 8
     held = res.timeseries["omega_hat_rad_s"].values
@@ -49,7 +59,7 @@ def test_bad_estimates_are_clamped_counted_and_metrics_stay_finite(db, rss):
     w[10:20] = np.nan
     w[50] = 1e3
     w[60] = -1.0
-    res = simulate(fe, db, "passive", omega_hat=w, rss=rss)
+    res = simulate(fe, db, pto_gains("passive", w, db), rss=rss)
     m = res.metrics
     assert m["n_clamped"] == 12 and m["n_nonfinite"] == 10
     assert m["status"] == "ok"
@@ -60,20 +70,19 @@ def test_bad_estimates_are_clamped_counted_and_metrics_stay_finite(db, rss):
 def test_blow_up_is_reported_not_raised(db, rss):
     fe = irregular_force(db, 900.0, RECORD_DT_S)
     # Negative damping pumps energy in: the motion grows without bound.
-    res = simulate(fe, db, schedule=PTOSchedule.custom(-3e5), fmax_N=None, rss=rss,
+    res = simulate(fe, db, PTOSchedule.custom(-3e5), fmax_N=None, rss=rss,
                    x_limit_m=1e3, timeseries=True)
     m = res.metrics
     assert m["status"] == "diverged" and not res.ok
     assert 0 < m["diverged_at_s"] < 900.0
-    assert math.isnan(m["energy_absorbed_J"]) and math.isnan(m["cwr"])
+    assert math.isnan(m["energy_absorbed_J"]) and math.isnan(m["mean_power_W"])
     assert np.all(np.isfinite(res.timeseries["position_m"].values))
 
 
 def test_metrics_definitions(db, rss):
     fe = irregular_force(db, 1200.0, RECORD_DT_S, hs_m=2.0)
-    p_wave = 12e3
-    res = simulate(fe, db, "reactive", omega_hat=0.8, fmax_N=5e5, rss=rss,
-                   wave_power_W_per_m=p_wave, timeseries=True)
+    res = simulate(fe, db, pto_gains("reactive", 0.8, db), fmax_N=5e5, rss=rss,
+                   timeseries=True)
     m, ts = res.metrics, res.timeseries
     t = ts["time"].values
     v = ts["velocity_m_s"].values
@@ -82,7 +91,6 @@ def test_metrics_definitions(db, rss):
     assert m["energy_absorbed_J"] == pytest.approx(e, rel=1e-9)
     assert m["energy_absorbed_J"] == pytest.approx(ts["energy_absorbed_J"].values[-1])
     assert m["mean_power_W"] == pytest.approx(e / (t[-1] - t[0]), rel=1e-9)
-    assert m["cwr"] == pytest.approx(m["mean_power_W"] / (2 * db.radius_m * p_wave), rel=1e-12)
     p = np.abs((fd + fs) * v)
     assert m["p2a"] == pytest.approx(p.max() / m["mean_power_W"], rel=1e-9)
     assert m["max_force_N"] == pytest.approx(np.abs(fd + fs).max(), rel=1e-12)
@@ -99,7 +107,7 @@ def test_metrics_definitions(db, rss):
 
 def test_passive_control_has_no_reactive_energy(db, rss):
     fe = irregular_force(db, 300.0, RECORD_DT_S)
-    m = simulate(fe, db, "passive", omega_hat=0.9, rss=rss).metrics
+    m = simulate(fe, db, pto_gains("passive", 0.9, db), rss=rss).metrics
     assert m["reactive_energy_net_J"] == 0.0 and m["reactive_energy_gross_J"] == 0.0
     assert m["energy_absorbed_J"] > 0
 
@@ -128,29 +136,49 @@ def test_upsampling_is_band_limited_interpolation():
 
 def test_plain_array_force_is_on_the_dt_grid(db, rss):
     fe = regular_force(db, 1.0, 1.0, 200.0, 0.1)
-    a = simulate(fe, db, "passive", omega_hat=1.0, dt_s=0.1, rss=rss).metrics
-    b = simulate(fe.values, db, "passive", omega_hat=1.0, dt_s=0.1, rss=rss).metrics
+    schedule = pto_gains("passive", 1.0, db)
+    a = simulate(fe, db, schedule, dt_s=0.1, rss=rss).metrics
+    b = simulate(fe.values, db, schedule, dt_s=0.1, rss=rss).metrics
     assert a["energy_absorbed_J"] == pytest.approx(b["energy_absorbed_J"], rel=1e-9)
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    ({"fmax_N": 0.0}, "fmax_N"),
-    ({"fmax_N": -1.0}, "fmax_N"),
-    ({"controller": "latching"}, "controller"),
-    ({"omega_hat": np.ones(7)}, "omega_hat: 7 samples"),
-    ({"omega_hat": None}, "omega_hat"),
-    ({"dt_s": -0.1}, "dt_s"),
+@pytest.mark.parametrize("schedule,kwargs,match", [
+    (lambda db: pto_gains("passive", 0.8, db), {"fmax_N": 0.0}, "fmax_N"),
+    (lambda db: pto_gains("passive", 0.8, db), {"fmax_N": -1.0}, "fmax_N"),
+    (lambda db: pto_gains("latching", 0.8, db), {}, "controller"),
+    (lambda db: pto_gains("passive", np.ones(7), db), {}, "PTO damping: 7 samples"),
+    (lambda db: PTOSchedule.custom(np.ones(7)), {}, "PTO damping: 7 samples"),
+    (lambda db: "passive", {}, "PTOSchedule"),
+    (lambda db: None, {}, "PTOSchedule"),
+    (lambda db: 0.8, {}, "PTOSchedule"),
+    (lambda db: pto_gains("passive", 0.8, db), {"dt_s": -0.1}, "dt_s"),
 ])
-def test_bad_arguments_are_clear_errors(db, rss, kwargs, match):
+def test_bad_arguments_are_clear_errors(db, rss, schedule, kwargs, match):
     fe = irregular_force(db, 60.0, RECORD_DT_S)
-    args = {"controller": "passive", "omega_hat": 0.8, "rss": rss}
-    args.update(kwargs)
     with pytest.raises(ParameterError, match=match):
-        simulate(fe, db, **args)
+        simulate(fe, db, schedule(db), rss=rss, **kwargs)
 
 
 def test_nonfinite_force_is_refused(db, rss):
     values = np.ones(100)
     values[5] = np.nan
     with pytest.raises(ParameterError, match="non-finite"):
-        simulate(force_array(values, 0.1), db, "passive", omega_hat=0.8, rss=rss)
+        simulate(force_array(values, 0.1), db, pto_gains("passive", 0.8, db), rss=rss)
+
+
+def test_every_numeric_metric_is_described_in_METRICS(db, rss):
+    fe = irregular_force(db, 300.0, RECORD_DT_S)
+    for schedule, fmax_N in ((pto_gains("passive", 0.8, db), 5e5),
+                             (pto_gains("reactive", 0.8, db), None),
+                             (PTOSchedule.custom(-3e5), None)):  # the last one diverges
+        m = simulate(fe, db, schedule, fmax_N=fmax_N, rss=rss, x_limit_m=1e3).metrics
+        numeric = {k for k, v in m.items()
+                   if isinstance(v, (int, float)) and not isinstance(v, bool)}
+        assert numeric - set(METRICS) == set(), (schedule.controller, fmax_N)
+        if m["status"] == "ok":
+            assert set(METRICS) - set(m) == set(), (schedule.controller, fmax_N)
+    assert m["status"] == "diverged"
+    for name, (units, description) in METRICS.items():
+        assert isinstance(units, str) and units, name
+        assert isinstance(description, str) and description, name
+    assert METRICS["max_velocity_m_s"][0] == "m/s"

@@ -44,8 +44,8 @@ def impedance(db, omega: float, bp: float, sp: float) -> complex:
 @pytest.mark.parametrize("omega", [0.8, 1.05, 1.4])
 def test_reactive_control_absorbs_the_theoretical_maximum(db, rss, omega):
     fe = regular_force(db, omega, A_M, DURATION_S, DT_S)
-    res = simulate(fe, db, "reactive", omega_hat=omega, fmax_N=None, dt_s=DT_S, rss=rss,
-                   timeseries=True)
+    res = simulate(fe, db, pto_gains("reactive", omega, db), fmax_N=None, dt_s=DT_S,
+                   rss=rss, timeseries=True)
     assert res.ok
     he = abs(db.excitation_N_per_m(omega))
     theory = he**2 * A_M**2 / (8 * db.radiation_damping_N_s_per_m(omega))
@@ -59,7 +59,7 @@ def test_passive_formula_is_the_maximum_over_a_damping_sweep(db, rss, omega):
     bp_opt = float(pto_gains("passive", omega, db).damping_N_s_per_m)
     factors = np.array([0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0])
     powers = np.array([
-        steady_power(simulate(fe, db, schedule=PTOSchedule.custom(f * bp_opt), fmax_N=None,
+        steady_power(simulate(fe, db, PTOSchedule.custom(f * bp_opt), fmax_N=None,
                               dt_s=DT_S, rss=rss, timeseries=True), omega)
         for f in factors])
     best = powers.max()
@@ -78,9 +78,8 @@ def test_passive_formula_is_the_maximum_over_a_damping_sweep(db, rss, omega):
                                               ("reactive", 0.9)])
 def test_steady_amplitude_matches_frequency_domain(db, rss, controller, omega):
     fe = regular_force(db, omega, A_M, DURATION_S, DT_S)
-    res = simulate(fe, db, controller, omega_hat=omega, fmax_N=None, dt_s=DT_S, rss=rss,
-                   timeseries=True)
     sched = pto_gains(controller, omega, db)
+    res = simulate(fe, db, sched, fmax_N=None, dt_s=DT_S, rss=rss, timeseries=True)
     z = impedance(db, omega, float(sched.damping_N_s_per_m), float(sched.stiffness_N_per_m))
     # Velocity amplitude |F|/|Z|, position amplitude |F|/(ω|Z|); tolerance 0.5 %.
     expected = abs(db.excitation_N_per_m(omega)) * A_M / (omega * abs(z))

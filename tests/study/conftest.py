@@ -5,7 +5,7 @@ import pytest
 
 from tests.study.synthetic import FORCE_FREQS, SYNTH_TOML, synthetic_record
 from wectune.study.config import loads_config
-from wectune.study.results import combine_records
+from wectune.pipeline.schema import stack_records
 
 
 @pytest.fixture
@@ -17,4 +17,4 @@ def synth_cfg():
 @pytest.fixture
 def synth_study(synth_cfg):
     labels = list(FORCE_FREQS)
-    return combine_records([synthetic_record(synth_cfg, s) for s in labels], labels)
+    return stack_records([synthetic_record(synth_cfg, s) for s in labels], labels)

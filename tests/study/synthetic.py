@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from wectune.study.config import loads_config
-from wectune.study.results import combine_records
-from wectune.study.runner import SPECTRUM_OMEGA_RAD_S, _Estimate, _record_dataset
+from wectune.pipeline.record import Estimate, record_dataset
+from wectune.pipeline.schema import SPECTRUM_OMEGA_RAD_S
+from wectune.sim import METRICS
 
 SYNTH_TOML = """
 [study]
@@ -47,32 +47,36 @@ def synthetic_record(cfg, label: str, *, hht_gain: float | None = None,
     gain = HHT_GAIN[label] if hht_gain is None else hht_gain
     means = {"EKF": fe_1 + ekf_offset, "FLL": fe_e - 0.01, "HHT": fe_1 * 1.25,
              "const-we": fe_e * 1.1}
-    estimates = {n: _Estimate(w, {"omega_hat_mean": w, "omega_hat_p05": 0.9 * w,
-                                  "omega_hat_p95": 1.1 * w, "n_clamped": 0})
+    estimates = {n: Estimate(w, {"omega_hat_mean": w, "omega_hat_p05": 0.9 * w,
+                                 "omega_hat_p95": 1.1 * w, "n_clamped": 0})
                  for n, w in means.items()}
     metrics = {}
     for e in cfg.estimators:
         for c in cfg.controllers:
             for k in cfg.constraints:
                 energy = 1e8 * (gain if e.name == "HHT" else 1.0)
-                m = {"status": "ok", "cwr": energy / 1e9, "energy_absorbed_J": energy,
-                     "mean_power_W": energy / 1800, "p2a": 5.0, "max_force_N": 4e5,
-                     "max_excursion_m": 1.5 if k.fmax_N else 6.0,
-                     "reactive_ratio": 0.05 if c == "reactive" else 0.0,
-                     "controller": c, "fmax_N": k.fmax_N}
+                m = {name: 1.0 for name in METRICS}
+                m["diverged_at_s"] = float("nan")
+                m.update({"status": "ok", "cwr": energy / 1e9, "energy_absorbed_J": energy,
+                          "mean_power_W": energy / 1800, "p2a": 5.0, "max_force_N": 4e5,
+                          "max_excursion_m": 1.5 if k.fmax_N else 6.0,
+                          "reactive_ratio": 0.05 if c == "reactive" else 0.0,
+                          "controller": c})
                 if diverge == (e.name, c, k.name):
                     m.update(status="diverged", cwr=float("nan"),
                              energy_absorbed_J=float("nan"), p2a=float("nan"))
                 metrics[(e.name, c, k.name)] = m
     stats = {"Hs_m": 1.3, "omega_p": 0.5, "omega_e": 0.6, "omega_1": 0.7,
              "force_omega_e": fe_e, "force_omega_1": fe_1, "wave_power_W_per_m": 8000.0}
-    ds = _record_dataset(cfg, metrics, estimates, stats)
+    ds = record_dataset(cfg.cases, metrics, estimates, stats)
     w = SPECTRUM_OMEGA_RAD_S
     ds["wave_spectrum"] = ("omega", np.exp(-((w - fe_e) / 0.1) ** 2), {"units": "m^2 s/rad"})
     ds["force_spectrum"] = ("omega", 1e10 * np.exp(-((w - fe_e) / 0.1) ** 2),
                             {"units": "N^2 s/rad"})
     ds = ds.assign_coords(omega=("omega", w, {"units": "rad/s"}))
-    ds.attrs.update(record_hash=f"hash-{label}", source=f"builtin:{label}")
+    ds["record_key"] = ((), f"hash-{label}")
+    ds["record_source"] = ((), f"builtin:{label}")
+    ds["record_label"] = ((), label)
     return ds
 
 

@@ -130,8 +130,7 @@ def test_with_records_splits_specs_and_paths():
 
 
 def test_water_depth_sets_the_wave_power_of_every_record():
-    from wectune.hydro import load_database, radiation_state_space
-    from wectune.study.runner import run_record
+    from wectune.pipeline import load_context, run_record
     from wectune.waves import load_record
 
     assert loads_config(MINIMAL).water_depth_m is None          # absent: deep water
@@ -140,11 +139,10 @@ def test_water_depth_sets_the_wave_power_of_every_record():
     deep = loads_config(MINIMAL)
     shallow = loads_config(MINIMAL + "\n[study]\nwater_depth_m = 20.0\n")
     assert shallow.water_depth_m == 20.0 and shallow.content_hash() != deep.content_hash()
-    db = load_database()
-    rss = radiation_state_space(db)
+    ctx = load_context()
     rec = load_record("builtin:S1")
-    a = run_record(rec, deep, db, rss).dataset
-    b = run_record(rec, shallow, db, rss).dataset
+    a = run_record(rec, deep.cases, ctx).dataset
+    b = run_record(rec, shallow.cases, ctx).dataset
     # same sea, same body: more power per metre of crest at 20 m, so a lower CWR
     assert float(b["wave_power_W_per_m"]) > float(a["wave_power_W_per_m"])
     np.testing.assert_array_equal(a["energy_absorbed_J"].values, b["energy_absorbed_J"].values)

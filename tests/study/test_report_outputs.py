@@ -56,10 +56,10 @@ def test_every_figure_is_drawn_and_the_report_embeds_them(synth_study, tmp_path)
 
 def test_report_names_failed_runs(synth_cfg, tmp_path):
     from tests.study.synthetic import FORCE_FREQS, synthetic_record
-    from wectune.study.results import combine_records
+    from wectune.study.results import stack_records
 
     labels = list(FORCE_FREQS)
-    ds = combine_records([synthetic_record(synth_cfg, s, diverge=("HHT", "reactive",
+    ds = stack_records([synthetic_record(synth_cfg, s, diverge=("HHT", "reactive",
                                                                    "unconstrained"))
                           for s in labels], labels)
     html = render_report(ds, evaluate_claims(ds), {}, {})

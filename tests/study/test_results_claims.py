@@ -9,24 +9,24 @@ import xarray as xr
 
 from tests.study.synthetic import FORCE_FREQS, synthetic_record
 from wectune.study.claims import evaluate_claims
-from wectune.study.results import (check_results, combine_records, summary, write_results,
+from wectune.study.results import (check_results, stack_records, summary, write_results,
                                    write_tables)
 
-DIMS = ("sea_state", "estimator", "controller", "constraint")
+DIMS = ("record", "estimator", "controller", "constraint")
 
 
 def test_layout_and_netcdf_round_trip(synth_study, tmp_path):
     ds = synth_study
     assert ds["cwr"].dims == DIMS
-    assert ds.sizes == {"sea_state": 4, "estimator": 4, "controller": 2, "constraint": 2,
+    assert ds.sizes == {"record": 4, "estimator": 4, "controller": 2, "constraint": 2,
                         "omega": 400}
-    assert ds["omega_hat_mean"].dims == ("sea_state", "estimator")
-    assert ds["Hs_m"].dims == ("sea_state",)
+    assert ds["omega_hat_mean"].dims == ("record", "estimator")
+    assert ds["Hs_m"].dims == ("record",)
     assert ds["cwr"].attrs["units"] == "1" and ds["energy_absorbed_J"].attrs["units"] == "J"
     path = tmp_path / "results.nc"
     write_results(ds.assign_attrs(configuration={"a": 1}), path)
     back = xr.load_dataset(path)
-    assert list(back["sea_state"].values) == ["two-wave", "S1", "S2", "S3"]
+    assert list(back["record"].values) == ["two-wave", "S1", "S2", "S3"]
     np.testing.assert_array_equal(back["cwr"].values, ds["cwr"].values)
     assert back.attrs["configuration"] == '{"a": 1}'
     assert str(back["status"].values[0, 0, 0, 0]) == "ok"
@@ -34,7 +34,7 @@ def test_layout_and_netcdf_round_trip(synth_study, tmp_path):
 
 def test_check_results_flags_nan_with_ok_status(synth_cfg):
     labels = list(FORCE_FREQS)
-    ds = combine_records([synthetic_record(synth_cfg, s,
+    ds = stack_records([synthetic_record(synth_cfg, s,
                                            diverge=("HHT", "reactive", "unconstrained"))
                           for s in labels], labels)
     assert check_results(ds) == []  # NaN with status "diverged" is consistent
@@ -90,7 +90,7 @@ def test_claims_follow_the_numbers(synth_cfg):
     labels = list(FORCE_FREQS)
     recs = [synthetic_record(synth_cfg, s, hht_gain=0.9 if s == "S2" else None,
                              ekf_offset=0.2) for s in labels]
-    claims = _by_key(evaluate_claims(combine_records(recs, labels)))
+    claims = _by_key(evaluate_claims(stack_records(recs, labels)))
     assert claims["ekf_tracks_omega_1"].verdict == "disagrees"
     assert "does not reproduce" in claims["ekf_tracks_omega_1"].measured
     assert claims["hht_gain_pc"].verdict == "disagrees"
@@ -102,7 +102,7 @@ def test_claims_leave_out_failed_runs_and_say_so(synth_cfg):
     labels = list(FORCE_FREQS)
     recs = [synthetic_record(synth_cfg, s, diverge=("HHT", "passive", "500kN") if s == "S3"
                              else None) for s in labels]
-    c = _by_key(evaluate_claims(combine_records(recs, labels)))["hht_gain_pc"]
+    c = _by_key(evaluate_claims(stack_records(recs, labels)))["hht_gain_pc"]
     assert "left out (status not ok): S3" in c.measured
     assert "S3" not in c.numbers["gain_over_ekf"]
 

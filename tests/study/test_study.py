@@ -20,7 +20,7 @@ from wectune.study.figures import FIGURE_FILES
 from wectune.study.results import check_results
 from wectune.study.study import run_study
 
-DIMS = ("sea_state", "estimator", "controller", "constraint")
+DIMS = ("record", "estimator", "controller", "constraint")
 
 
 @pytest.fixture(autouse=True)
@@ -41,16 +41,16 @@ def test_reduced_study_layout(reduced):
     result, cfg = reduced
     ds = xr.load_dataset(result.paths["results"])
     assert ds["cwr"].dims == DIMS
-    assert ds.sizes["sea_state"] == 2 and ds.sizes["estimator"] == 4
+    assert ds.sizes["record"] == 2 and ds.sizes["estimator"] == 4
     assert ds.sizes["controller"] == 2 and ds.sizes["constraint"] == 2
     assert list(ds["estimator_method"].values) == ["ekf", "fll", "hht", "constant"]
     for name in ("energy_absorbed_J", "mean_power_W", "p2a", "max_force_N", "max_excursion_m",
                  "reactive_energy_net_J", "reactive_energy_gross_J", "reactive_ratio"):
         assert ds[name].dims == DIMS, name
     for name in ("Hs_m", "omega_p", "omega_e", "omega_1", "force_omega_e", "force_omega_1",
-                 "wave_power_W_per_m", "record_hash"):
-        assert ds[name].dims == ("sea_state",), name
-    assert ds["omega_hat_mean"].dims == ("sea_state", "estimator")
+                 "wave_power_W_per_m", "record_key", "record_source"):
+        assert ds[name].dims == ("record",), name
+    assert ds["omega_hat_mean"].dims == ("record", "estimator")
     # every metric finite, or the run says why not
     assert check_results(ds) == []
     ok = ds["status"] == "ok"
@@ -93,7 +93,7 @@ def test_claims_section_comes_from_the_numbers(reduced):
     assert claims["ekf_tracks_omega_1"].numbers["mean_rel_err_target"] == pytest.approx(err)
     assert f"= {100 * err:.1f} %" in html
     e = ds["energy_absorbed_J"].sel(controller="passive", constraint="500kN")
-    gain_s2 = float(e.sel(sea_state="S2", estimator="HHT") / e.sel(sea_state="S2",
+    gain_s2 = float(e.sel(record="S2", estimator="HHT") / e.sel(record="S2",
                                                                    estimator="EKF"))
     assert claims["hht_gain_pc"].numbers["gain_over_ekf"]["S2"] == pytest.approx(gain_s2)
     for c in claims.values():
@@ -101,28 +101,6 @@ def test_claims_section_comes_from_the_numbers(reduced):
         assert c.verdict in ("agrees", "disagrees", "not evaluated")
     summary = json.loads((result.folder / "summary.json").read_text())
     assert [c["verdict"] for c in summary["claims"]] == [c.verdict for c in claims.values()]
-
-
-def test_run_record_is_deterministic_and_picklable():
-    import pickle
-
-    from wectune.study.results import TIMING_METRICS
-
-    from wectune.hydro import load_database, radiation_state_space
-    from wectune.study.runner import run_record
-    from wectune.waves import load_record
-
-    cfg = default_config()
-    cfg = dataclasses.replace(cfg, estimators=cfg.estimators[:2])  # EKF, FLL: quick
-    db = load_database()
-    rss = radiation_state_space(db, rel_tol=cfg.radiation_rel_tol)
-    rec = load_record("builtin:S3")
-    a = run_record(rec, cfg, db, rss)
-    b = pickle.loads(pickle.dumps(run_record(*pickle.loads(pickle.dumps((rec, cfg, db, rss))))))
-    timings = [v for v in TIMING_METRICS if v in a.dataset]
-    assert timings, "the simulator's timings should be carried with the metrics"
-    assert a.dataset.drop_vars(timings).identical(b.dataset.drop_vars(timings))
-    assert a.dataset.attrs["record_hash"] == rec.content_hash()
 
 
 def test_cache_reuses_per_record_work(tmp_path):
@@ -146,7 +124,7 @@ def test_hebrides_six_records(hebrides_dir, tmp_path):
     cfg = dataclasses.replace(cfg, records=dataclasses.replace(cfg.records, max_records=6))
     result = run_study(cfg, tmp_path / "heb", jobs=2, progress=False)
     ds = xr.load_dataset(result.paths["results"])
-    assert ds.sizes["sea_state"] == 6 and result.skipped == []
+    assert ds.sizes["record"] == 6 and result.skipped == []
     assert check_results(ds) == []
     assert bool((ds["Hs_m"] > 1.0).all())  # README: Hs 2.9-3.7 m for these records
     assert (result.folder / "report.html").is_file()

@@ -28,7 +28,8 @@ import zarr
 
 from wectune.study.config import default_config
 from wectune.study.results import TIMING_METRICS
-from wectune.study.runner import RecordTask, run_records
+from wectune.pipeline.executors import DaskExecutor, Job, LocalExecutor
+from wectune.pipeline.tasks import RecordTask
 from wectune.study.study import resolve_records, unique_labels
 from wectune.study.sweep import open_sweep, run_sweep, summarize_store
 
@@ -106,11 +107,12 @@ def _assert_same_records(ds, ref):
     """Every record of ``ds`` once; identical values to ``ref`` for each (timing excluded)."""
     got_keys = list(ds["record_key"].values)
     assert len(got_keys) == len(set(got_keys)), "a record is stored twice"
+    labels = list(ds["record"].values)
     for name in ref.data_vars:
         if name in TIMING_VARS or name == "record_quality":
             continue
-        a = ds[name].sel(record=got_keys).values
-        b = ref[name].sel(record=got_keys).values
+        a = ds[name].sel(record=labels).values
+        b = ref[name].sel(record=labels).values
         if a.dtype.kind == "f":
             np.testing.assert_array_equal(a, b, err_msg=name)  # bit-identical
         else:
@@ -137,7 +139,7 @@ def hebrides_specs(hebrides_dir, cfg):
 def reference(tmp_path_factory, cfg, hebrides_specs):
     """The uninterrupted sweep of the 48 records on a LocalCluster with 2 workers."""
     store = tmp_path_factory.mktemp("ref") / "ref.zarr"
-    report = run_sweep(cfg, store, hebrides_specs, n_workers=2)
+    report = run_sweep(cfg, store, hebrides_specs, executor=DaskExecutor(n_workers=2))
     assert report.n_lost == 0
     return store, report
 
@@ -147,24 +149,21 @@ def reference(tmp_path_factory, cfg, hebrides_specs):
 
 
 def test_hebrides_sweep_equals_serial_study_runner(reference, cfg, hebrides_specs):
-    from wectune.hydro import load_database, radiation_state_space
-
     store, report = reference
     assert (report.n_done, report.n_failed, report.n_skipped) == (48, 0, 0)
     ds = open_sweep(store)
     assert ds.sizes["record"] == 48
 
-    db = load_database(None)
-    rss = radiation_state_space(db, rel_tol=cfg.radiation_rel_tol)
-    tasks = [RecordTask(spec=s, label=l, detail=False)
-             for s, l in zip(hebrides_specs, unique_labels(hebrides_specs))]
-    serial = run_records(tasks, cfg, db, rss, jobs=1, use_cache=False)
-    assert all(o.result is not None for o in serial), [o.error for o in serial if o.error]
+    jobs = [Job(RecordTask(spec=s, label=l), cfg.cases, cfg.context_spec, "")
+            for s, l in zip(hebrides_specs, unique_labels(hebrides_specs))]
+    serial = []
+    LocalExecutor(1).run(jobs, lambda job, outcome: serial.append(outcome))
+    assert all(o.ok for o in serial), [o.reason for o in serial if not o.ok]
     compared = 0
     for o in serial:
-        sds = o.result.dataset
-        row = ds.sel(record=sds.attrs["record_hash"])
-        assert row["record_source"].item() == sds.attrs["source"]
+        sds = o.to_dataset()
+        row = ds.sel(record=o.label)
+        assert row["record_key"].item() == o.key
         for name, var in sds.data_vars.items():
             if name in TIMING_VARS:
                 continue
@@ -179,7 +178,7 @@ def test_hebrides_sweep_equals_serial_study_runner(reference, cfg, hebrides_spec
     assert compared >= 48 * 10
 
     # a re-run of the same sweep does nothing and changes nothing
-    again = run_sweep(cfg, store, hebrides_specs, n_workers=2)
+    again = run_sweep(cfg, store, hebrides_specs, executor=DaskExecutor(n_workers=2))
     assert (again.n_skipped, again.n_done, again.n_failed) == (48, 0, 0)
     assert open_sweep(store).sizes["record"] == 48
 

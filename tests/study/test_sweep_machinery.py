@@ -6,6 +6,7 @@ in-process dask cluster (quick); the real pipeline on real processes is in test_
 """
 from __future__ import annotations
 
+import functools
 import json
 
 import numpy as np
@@ -15,17 +16,15 @@ from distributed import Client, LocalCluster
 
 from wectune.cli import main
 from wectune.errors import ConfigError, DataError
+from wectune.pipeline.executors import DaskExecutor
+from wectune.pipeline.record import RecordResult, with_record_identity
+from wectune.pipeline.tasks import execute
 from wectune.study.config import default_config
 from wectune.study.sweep import (apply_grid_point, load_param_grid, open_sweep, run_sweep,
                                  summarize_store)
 from wectune.waves.record import SeaRecord
 
 DIMS = ("estimator", "controller", "constraint")
-
-
-class _Result:
-    def __init__(self, dataset):
-        self.dataset = dataset
 
 
 def fake_load(spec: str) -> SeaRecord:
@@ -40,27 +39,27 @@ def fake_load(spec: str) -> SeaRecord:
     return SeaRecord(z, 1.28, source=spec)
 
 
-def fake_run(record, cfg, db, rss):
+def fake_run(record, cases, context, *, label=None, detail=False):
     """Energy of the record × a factor per estimator parameter (so grid points differ)."""
     if record.source == "fake:13":
         raise DataError("fake:13: 60 % of the samples are flagged")
     energy = float(np.sum(record.elevation_m ** 2))
-    names = [e.name for e in cfg.estimators]
+    names = [e.name for e in cases.estimators]
     factor = np.array([1.0 + sum(v for v in e.params.values() if isinstance(v, float))
-                       for e in cfg.estimators])
-    base = energy * factor[:, None, None] * np.ones((1, len(cfg.controllers),
-                                                     len(cfg.constraints)))
+                       for e in cases.estimators])
+    base = energy * factor[:, None, None] * np.ones((1, len(cases.controllers),
+                                                     len(cases.constraints)))
     ds = xr.Dataset(
         {"cwr": (DIMS, base / 1e3), "energy_absorbed_J": (DIMS, base), "p2a": (DIMS, base / 10),
          "status": (DIMS, np.full(base.shape, "ok")), "Hs_m": ((), 4 * record.elevation_m.std())},
-        coords={"estimator": names, "controller": list(cfg.controllers),
-                "constraint": [k.name for k in cfg.constraints]},
-        attrs={"label": record.source, "mean_after_s": 60.0 + cfg.dt_s})
-    return _Result(ds)
+        coords={"estimator": names, "controller": list(cases.controllers),
+                "constraint": [k.name for k in cases.constraints]})
+    ds = with_record_identity(ds, record, label=record.source, mean_after_s=60.0 + cases.dt_s)
+    return RecordResult(record.source, ds)
 
 
-def fake_context(cfg):
-    return (None, None)
+#: The real per-record task, reading and running with the fakes above.
+fake_task = functools.partial(execute, load=fake_load, run=fake_run)
 
 
 @pytest.fixture(scope="module")
@@ -70,9 +69,11 @@ def client():
         yield c
 
 
-def _sweep(cfg, store, specs, client, **kw):
-    return run_sweep(cfg, store, specs, client=client, run_fn=fake_run,
-                     context_fn=fake_context, load_fn=fake_load, database_hash="test-db", **kw)
+def _sweep(cfg, store, specs, client, *, window=None, records_per_task=4, retries=2,
+           task_fn=fake_task, load_fn=fake_load, **kw):
+    executor = DaskExecutor(client=client, window=window, records_per_task=records_per_task,
+                            retries=retries, task_fn=task_fn)
+    return run_sweep(cfg, store, specs, executor=executor, load_fn=load_fn, **kw)
 
 
 @pytest.mark.parametrize("records_per_task", [1, 3])
@@ -127,10 +128,8 @@ def test_records_in_flight_stay_within_the_window(tmp_path, client, records_per_
         return fake_load(spec)
 
     specs = [f"fake:{i}" for i in range(30) if i != 13]
-    rep = run_sweep(cfg, store, specs, client=client, run_fn=fake_run,
-                    context_fn=fake_context, load_fn=counting_load, database_hash="test-db",
-                    window=window, flush_records=1, load_on="client",
-                    records_per_task=records_per_task)
+    rep = _sweep(cfg, store, specs, client, load_fn=counting_load, window=window,
+                 flush_records=1, load_on="client", records_per_task=records_per_task)
     assert rep.n_done == len(specs) and len(reads) == len(specs)
     assert max(in_flight) <= window
     assert max(in_flight) >= window - records_per_task  # the window is used, not starved
@@ -224,8 +223,9 @@ def test_cli_errors_are_one_line_exit_2(tmp_path, capsys):
                  "--records-per-task", "0"]) == 2
     assert "--records-per-task" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="records_per_task"):
-        run_sweep(default_config(), tmp_path / "t.zarr", ["fake:1"], records_per_task=0,
-                  database_hash="test-db")
+        DaskExecutor(records_per_task=0)
+    with pytest.raises(ConfigError, match="load_on"):
+        run_sweep(default_config(), tmp_path / "t.zarr", ["fake:1"], load_on="nowhere")
     assert not (tmp_path / "t.zarr").exists()  # refused before anything was written
 
 
@@ -241,16 +241,14 @@ def test_cli_summary_table_and_json(tmp_path, client, capsys):
     assert "records_done 1" in out and "mean CWR" in out and "fake:13" in out
 
 
-def broken_context(cfg):
+def broken_task(task, cases, context, **kw):
     raise OSError("database volume not mounted on this worker")
 
 
 def test_task_lost_by_the_cluster_is_not_stored_and_rerun_does_it(tmp_path, client):
     cfg = default_config()
     store = tmp_path / "s.zarr"
-    rep = run_sweep(cfg, store, ["fake:1", "fake:2"], client=client, run_fn=fake_run,
-                    context_fn=broken_context, load_fn=fake_load, database_hash="test-db",
-                    retries=0)
+    rep = _sweep(cfg, store, ["fake:1", "fake:2"], client, task_fn=broken_task, retries=0)
     assert (rep.n_lost, rep.n_done, rep.n_failed) == (2, 0, 0)
     assert "database volume not mounted" in rep.lost[0]
     assert open_sweep(store).sizes["record"] == 0
@@ -264,7 +262,7 @@ def test_local_cluster_does_not_want_port_8787():
     import socket
     import warnings
 
-    from wectune.study.sweep import dask_client
+    from wectune.pipeline.executors import dask_client
 
     held = socket.socket()
     try:

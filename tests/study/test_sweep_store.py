@@ -6,13 +6,16 @@ and a resumed writer see.
 """
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import xarray as xr
 import zarr
 
 from wectune.errors import ConfigError, DataError
-from wectune.study.sweep_store import RecordOutcome, SweepGroup, SweepStore
+from wectune.pipeline.outcome import RecordOutcome
+from wectune.study.sweep_store import SweepGroup, SweepStore
 
 DIMS = ("estimator", "controller", "constraint")
 
@@ -31,11 +34,14 @@ def _outcome(i: int) -> RecordOutcome:
         coords={"estimator": ["EKF", "FLL", "HHT"], "controller": ["passive", "reactive"],
                 "constraint": ["unconstrained", "500kN"],
                 "fmax_N": ("constraint", [np.nan, 5e5], {"units": "N"}),
-                "omega": ("omega", np.linspace(0.1, 0.5, 5), {"units": "rad/s"})},
-        attrs={"label": f"r{i}"})
-    info = {"source": f"rec{i}.raw", "fs_hz": 1.28, "n_samples": 2304, "duration_s": 1800.0,
-            "quality": [{"kind": "gap", "n": i}], "label": f"r{i}", "start_time": None}
-    return RecordOutcome.from_dataset(f"key{i:04d}", ds, info)
+                "omega": ("omega", np.linspace(0.1, 0.5, 5), {"units": "rad/s"})})
+    info = {"record_key": f"key{i:04d}", "record_status": "ok", "record_reason": "",
+            "record_source": f"rec{i}.raw", "record_fs_hz": 1.28, "record_n_samples": 2304,
+            "record_duration_s": 1800.0, "record_quality": json.dumps([{"kind": "gap", "n": i}]),
+            "record_label": f"key{i:04d}", "record_start_time": "", "record_station": "",
+            "record_mean_after_s": 60.0}
+    ds = ds.assign({name: ((), value) for name, value in info.items()})
+    return RecordOutcome.from_dataset(ds)
 
 
 def _new_group(path) -> SweepGroup:
@@ -82,7 +88,7 @@ def test_failed_record_is_stored_with_reason_and_no_numbers(tmp_path):
     path = tmp_path / "s.zarr"
     grp = _new_group(path)
     bad = RecordOutcome.failure("badkey", DataError("x.raw: 40 % of samples flagged"),
-                                {"source": "x.raw"})
+                                {"record_source": "x.raw", "record_label": "badkey"})
     grp.append([bad, _outcome(1)])
     ds = _reopen(path).to_dataset(path)
     row = ds.sel(record="badkey")
@@ -214,7 +220,6 @@ def test_leftover_temporary_files_of_a_killed_write_are_removed(tmp_path):
 @pytest.mark.parametrize("protocol", [4, 5])
 def test_an_outcome_survives_pickling_whole(protocol):
     """Outcomes travel worker → client as one in-band pickle: every field comes back."""
-    import json
     import pickle
 
     import cloudpickle
@@ -222,7 +227,7 @@ def test_an_outcome_survives_pickling_whole(protocol):
     o = _outcome(3)
     o.stamp = "rec3.raw|50666|123"
     failed = RecordOutcome.failure("bad", DataError("rec9.raw: not a record file"),
-                                   {"source": "rec9.raw"}, stamp="s")
+                                   {"record_source": "rec9.raw"}, stamp="s")
     for original in (o, failed):
         for blob in (pickle.dumps(original, protocol=protocol), cloudpickle.dumps(original)):
             back = pickle.loads(blob)

@@ -32,4 +32,4 @@ def test_spectrum_water_depth_option(capsys):
     assert shallow["Hs_m"] == deep["Hs_m"]
     assert main(["spectrum", "builtin:S1", "--water-depth", "0"]) == 2
     err = capsys.readouterr().err
-    assert "water_depth_m" in err and "Traceback" not in err
+    assert "--water-depth" in err and "Traceback" not in err and err.count("\n") == 1

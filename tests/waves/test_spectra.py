@@ -95,3 +95,22 @@ def test_spectrum_dataset_units_and_parseval():
     w = ds["omega"].values
     m0 = float(np.sum(ds["wave_density"].values[1:]) * (w[1] - w[0]))
     assert m0 == pytest.approx(np.var(rec.elevation_m), rel=1e-9)
+
+
+@pytest.mark.parametrize("n, nperseg, noverlap", [(2304, 512, 256), (2305, 512, 256),
+                                                  (1000, 257, 128), (512, 512, 256),
+                                                  (4500, 1024, 0)])
+def test_hann_welch_is_scipys(n, nperseg, noverlap):
+    """The numpy Welch estimate equals scipy.signal.welch (Hann, constant detrend, density)
+    to round-off: 1e-12 of the peak density, the same frequencies."""
+    import scipy.signal
+
+    from wectune.waves.spectra import welch_hann
+
+    x = 3.0 * np.random.default_rng(n).standard_normal(n) + 1.0
+    f, p = welch_hann(x, 1.28, nperseg, noverlap)
+    f_ref, p_ref = scipy.signal.welch(x, fs=1.28, window="hann", nperseg=nperseg,
+                                      noverlap=noverlap, detrend="constant",
+                                      scaling="density")
+    np.testing.assert_array_equal(f, f_ref)
+    np.testing.assert_allclose(p, p_ref, rtol=0, atol=1e-12 * p_ref.max())

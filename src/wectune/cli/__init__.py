@@ -21,9 +21,25 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+def _print_version(value: bool) -> None:
+    if value:
+        from wectune import __version__
+
+        typer.echo(__version__)
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _root() -> None:
-    """Tune a wave energy converter's PTO to the estimated wave frequency."""
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                 help="Print the wectune version and exit."),
+) -> None:
+    """Tune a wave energy converter's PTO to the estimated wave frequency.
+
+    Every command that computes numbers has --json. A user mistake (a bad file, key or value)
+    gives one line on stderr and exit code 2; Ctrl-C or SIGTERM, exit code 130. Commands
+    import only what they use, so that a quick one starts quickly.
+    """
 
 
 @app.command("version")

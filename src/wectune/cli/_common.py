@@ -8,13 +8,30 @@ import signal
 import sys
 from typing import Any
 
-import numpy as np
 import typer
 
-from wectune.errors import WectuneError
+from wectune.errors import ParameterError, WectuneError
 
 #: Exit code for user mistakes (bad file, bad option value, bad configuration).
 EXIT_USER_ERROR = 2
+
+#: Help texts shared by the commands, so that one option means one thing everywhere.
+RECORD_HELP = ("Record: a file (Datawell .raw, CDIP .nc, Spotter _FLT.csv[.gz], text/CSV), "
+               "optionally path#block=N[,block_s=S][,fs=HZ][,units=m|cm|mm][,column=C]; or "
+               "builtin:two-wave, builtin:S1..S6, regular:H=2,T=8.")
+ESTIMATOR_HELP = ("ekf, fll, hht (any case), or a constant tuning: const:wp, const:we, "
+                  "const:w1, const:<statistic> (omega_p, omega_e, omega_1, force_omega_e, "
+                  "force_omega_1) or const:<rad/s>.")
+PARAM_HELP = "Estimator parameter key=value (repeatable), e.g. --param gamma=0.2."
+MEAN_AFTER_HELP = ("Estimates before this time are left out of the estimate's statistics, s "
+                   "(at most half the record; the study's mean_after_s).")
+HYDRO_HELP = "Hydrodynamic database netCDF (default: the shipped one, the paper's cylinder)."
+
+
+def check_positive(option: str, value: float | None) -> None:
+    """A user error naming ``option`` unless ``value`` is None or positive and finite."""
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise ParameterError(f"{option} must be positive and finite, got {value!r}")
 
 
 def fail(message: str) -> None:
@@ -28,10 +45,10 @@ def _jsonable(value: Any) -> Any:
         return {str(k): _jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return [_jsonable(v) for v in value.tolist()]
-    if isinstance(value, np.generic):
-        value = value.item()
+    if hasattr(value, "tolist") and hasattr(value, "dtype"):  # numpy arrays and scalars
+        value = value.tolist()
+        if isinstance(value, list):
+            return [_jsonable(v) for v in value]
     if isinstance(value, float) and not math.isfinite(value):
         return None  # JSON has no NaN/inf; null means "not available"
     return value

@@ -2,32 +2,15 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, List, Optional
+from typing import List, Optional
 
 import typer
 
-from wectune.cli._common import fail, print_json
+from wectune.cli._common import (ESTIMATOR_HELP, HYDRO_HELP, MEAN_AFTER_HELP, PARAM_HELP,
+                                 RECORD_HELP, fail, print_json)
+from wectune.pipeline.cases import parse_param
 
-
-def parse_param(text: str) -> tuple[str, Any]:
-    """``k=v`` -> (k, v) with v as bool, int, float or str (in that order of trial)."""
-    from wectune.errors import ParameterError
-
-    key, sep, raw = text.partition("=")
-    key = key.strip()
-    if not sep or not key:
-        raise ParameterError(f"--param {text!r}: expected key=value")
-    raw = raw.strip()
-    if raw.lower() in ("true", "false"):
-        return key, raw.lower() == "true"
-    if raw.lower() in ("none", "null"):
-        return key, None
-    for conv in (int, float):
-        try:
-            return key, conv(raw)
-        except ValueError:
-            pass
-    return key, raw
+__all__ = ["register", "parse_param"]
 
 
 def register(app: typer.Typer) -> None:
@@ -35,44 +18,58 @@ def register(app: typer.Typer) -> None:
 
     @app.command("estimate")
     def estimate(
-        record: str = typer.Argument(..., help="record: file path, builtin:S1, regular:H=1,T=8"),
-        method: str = typer.Option("ekf", "--method", help="ekf, fll or hht"),
-        param: Optional[List[str]] = typer.Option(None, "--param",
-                                                  help="estimator parameter k=v (repeatable)"),
-        transient_s: float = typer.Option(300.0, "--transient-s",
-                                          help="initial time left out of the statistics (s)"),
-        as_json: bool = typer.Option(False, "--json", help="print statistics as JSON"),
-        out: Optional[Path] = typer.Option(None, "--out", help="write the estimate (.nc)"),
+        record: str = typer.Argument(..., help=RECORD_HELP),
+        estimator: str = typer.Option("ekf", "--estimator", "--method", help=ESTIMATOR_HELP),
+        param: Optional[List[str]] = typer.Option(None, "--param", help=PARAM_HELP),
+        mean_after_s: float = typer.Option(60.0, "--mean-after-s", "--transient-s",
+                                           help=MEAN_AFTER_HELP),
+        hydro: Optional[Path] = typer.Option(None, "--hydro", help=HYDRO_HELP),
+        as_json: bool = typer.Option(False, "--json", help="Print the statistics as JSON."),
+        out: Optional[Path] = typer.Option(None, "--out", help="Write the estimate (.nc)."),
     ) -> None:
-        """Estimate the frequency of a record's excitation force (shipped body database)."""
-        from wectune.estimators import make_estimator, summarise
-        from wectune.hydro import load_database
-        from wectune.io import write_netcdf_atomic
+        """Estimate the frequency of a record's excitation force.
+
+        The estimator sees the force the study's estimators see (the record's own grid), and
+        its statistics leave out the first --mean-after-s seconds, as the study's do.
+        """
+        from wectune.pipeline import load_context, parse_estimator
+        from wectune.pipeline.record import estimator_statistics, record_force
 
         params = dict(parse_param(p) for p in (param or []))
-        est = make_estimator(method, **params)  # bad parameters fail before any file is read
-        from wectune.waves import excitation_force, load_record
+        spec = parse_estimator(estimator, params)  # bad parameters fail before any file is read
+        if spec.is_constant:
+            fail(f"--estimator {estimator}: a constant tuning has nothing to estimate "
+                 "(wectune simulate runs it)")
+        if out is not None and out.suffix != ".nc":
+            fail(f"--out {out}: expected a .nc file")
+        from wectune.waves import load_record
 
         rec = load_record(record)
-        db = load_database()
-        fe = excitation_force(rec, db)
-        ds = est.estimate(fe, rec.dt_s)
+        ctx = load_context(hydro)
+        fe = record_force(rec, ctx)
+        est, summary = estimator_statistics(spec, fe, rec, mean_after_s)
+        if est.error is not None:
+            fail(f"{record}: {est.error}")
+        ds = est.omega
         ds.attrs["record"] = str(record)
-        stats = summarise(ds["omega_rad_s"].values, ds["time"].values, transient_s)
         payload = {"record": str(record), "method": ds.attrs["method"],
-                   "causal": bool(ds.attrs["causal"]), "n_clamped": ds.attrs["n_clamped"],
-                   "n_samples_total": int(ds.sizes["time"]), **stats, "units": "rad/s"}
+                   "estimator": spec.label, "causal": bool(ds.attrs["causal"]),
+                   "n_clamped": ds.attrs["n_clamped"], "n_samples_total": int(ds.sizes["time"]),
+                   "omega_hat_mean_rad_s": est.stats["omega_hat_mean"],
+                   "omega_hat_p05_rad_s": est.stats["omega_hat_p05"],
+                   "omega_hat_p95_rad_s": est.stats["omega_hat_p95"],
+                   **summary, "units": "rad/s"}
         for key in ("n_negative", "n_imfs", "dominant_imf", "dominant_energy_fraction"):
             if key in ds.attrs:
                 payload[key] = ds.attrs[key]
         if out is not None:
-            if out.suffix != ".nc":
-                fail(f"--out {out}: expected a .nc file")
+            from wectune.io import write_netcdf_atomic
+
             write_netcdf_atomic(ds, out)
         if as_json:
             print_json(payload)
-        else:
-            typer.echo(f"{payload['method']} on {record}: mean {stats['mean']:.4f} rad/s, median "
-                       f"{stats['median']:.4f}, p05-p95 {stats['p05']:.4f}-{stats['p95']:.4f}, "
-                       f"min-max {stats['min']:.4f}-{stats['max']:.4f} (after {transient_s:g} s"
-                       f" transient); clamped samples: {payload['n_clamped']}")
+            return
+        typer.echo(f"{payload['method']} on {record}: mean {summary['mean']:.4f} rad/s, median "
+                   f"{summary['median']:.4f}, p05-p95 {summary['p05']:.4f}-{summary['p95']:.4f},"
+                   f" min-max {summary['min']:.4f}-{summary['max']:.4f} (after "
+                   f"{summary['transient_s']:g} s); clamped samples: {payload['n_clamped']}")

@@ -1,127 +1,109 @@
-"""CLI command of the simulation area: ``wectune simulate``."""
+"""CLI command of the simulation area: ``wectune simulate`` (one case of the pipeline)."""
 from __future__ import annotations
 
-import math
-import warnings
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
-import numpy as np
 import typer
 
-from wectune.cli._common import fail, print_json
-
-#: Estimators that run on the excitation force (the others are ``const:...``).
-TRACKING_ESTIMATORS = ("ekf", "fll", "hht")
+from wectune.cli._common import (ESTIMATOR_HELP, MEAN_AFTER_HELP, PARAM_HELP, RECORD_HELP,
+                                 check_positive, print_json)
 
 #: Keys printed first in the JSON output (then every other metric).
 _JSON_KEYS = ("cwr", "energy_absorbed_J", "mean_power_W", "wave_power_W_per_m", "p2a",
               "max_force_N", "max_excursion_m", "reactive_ratio", "status", "elapsed_s")
 
 
-def parse_fmax(text: str) -> float | None:
-    """``--fmax`` value: a positive force in N, or ``none`` for no saturation."""
-    if text.strip().lower() in ("none", "inf", "off"):
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        fail(f"--fmax must be a force in N or 'none', got {text!r}")
-    if not (math.isfinite(value) and value > 0):
-        fail(f"--fmax must be positive and finite (or 'none'), got {text!r}")
-    return value
+def case_payload(ds, spec) -> dict:
+    """The JSON of one case of a per-record dataset (estimator × controller × constraint of
+    size one): every metric, the estimate statistics, the record's statistics."""
+    from wectune.pipeline.schema import RECORD_VARS, SEA_STATE_STATS, run_metrics
 
-
-def parse_estimator(text: str) -> tuple[str, str | None]:
-    """``--estimator`` value: ``ekf``/``fll``/``hht`` or ``const:wp|we|w1|<rad/s>``."""
-    name = text.strip().lower()
-    if name in TRACKING_ESTIMATORS:
-        return name, None
-    if name.startswith("const:") and len(name) > len("const:"):
-        return "const", name[len("const:"):]
-    fail(f"--estimator must be one of {', '.join(TRACKING_ESTIMATORS)}, const:wp, const:we, "
-         f"const:w1 or const:<rad/s>, got {text!r}")
-    raise AssertionError  # fail() exits
-
-
-def omega_estimate(kind: str, const: str | None, fe, rec, stats: dict):
-    """The frequency series (or constant) the PTO is tuned to, and the estimator's summary."""
-    from wectune.control import constant_tuning_frequency
-
-    if kind == "const":
-        value = constant_tuning_frequency(const, stats)
-        return value, {"estimator": f"const:{const}", "omega_const_rad_s": value}
-    from wectune.estimators import make_estimator
-
-    out = make_estimator(kind).estimate(np.asarray(fe.values, dtype=float), rec.dt_s)
-    omega = np.asarray(out["omega_rad_s"].values, dtype=float)
-    info = {"estimator": kind, "omega_hat_mean_rad_s": float(np.nanmean(omega)),
-            "estimator_n_clamped": int(out.attrs.get("n_clamped", 0))}
-    return omega, info
+    one = ds.isel(estimator=0, controller=0, constraint=0)
+    metrics = {name: one[name].item() for name in run_metrics() if name in one}
+    payload = {k: metrics.get(k) for k in _JSON_KEYS if k in metrics}
+    payload["wave_power_W_per_m"] = one["wave_power_W_per_m"].item()
+    payload["status"] = str(one["status"].item())
+    payload.update({
+        "estimator": spec.label,
+        "controller": str(one["controller"].item()),
+        "fmax_N": None if one["fmax_N"].isnull().item() else one["fmax_N"].item(),
+        "omega_hat_mean_rad_s": one["omega_hat_mean"].item(),
+        "omega_hat_p05_rad_s": one["omega_hat_p05"].item(),
+        "omega_hat_p95_rad_s": one["omega_hat_p95"].item(),
+        "estimator_n_clamped": int(one["n_clamped_estimate"].item()),
+        "mean_after_s": one["record_mean_after_s"].item(),
+    })
+    if spec.is_constant:
+        payload["omega_const_rad_s"] = one["omega_hat_mean"].item()
+    for k, v in metrics.items():
+        if k not in payload:
+            # counts are stored as floats (NaN when a run has none): whole numbers here
+            payload[k] = int(v) if k.startswith("n_") and v == v else v
+    payload["sea_state"] = {k: one[k].item() for k in SEA_STATE_STATS}
+    payload["record"] = {k.removeprefix("record_"): one[k].item() for k in RECORD_VARS
+                         if k in one and k != "record_quality"}
+    return payload
 
 
 def _simulate(
-    record: str = typer.Argument(..., help="Record: a file path, builtin:S1..S6, "
-                                 "builtin:two-wave, regular:H=2,T=8."),
-    estimator: str = typer.Option(..., "--estimator",
-                                  help="ekf, fll, hht, const:wp, const:we, const:w1 or "
-                                       "const:<rad/s>."),
-    controller: str = typer.Option(..., "--controller", help="passive or reactive."),
+    record: str = typer.Argument(..., help=RECORD_HELP),
+    estimator: str = typer.Option(..., "--estimator", "--method", help=ESTIMATOR_HELP),
+    controller: str = typer.Option(..., "--controller", help="passive or reactive (any case)."),
+    param: Optional[List[str]] = typer.Option(None, "--param", help=PARAM_HELP),
     fmax: str = typer.Option("5e5", "--fmax",
                              help="PTO force limit, N (each term for reactive), or 'none'."),
     dt: float = typer.Option(0.1, "--dt", help="Largest simulation step, s."),
+    mean_after_s: float = typer.Option(60.0, "--mean-after-s", "--transient-s",
+                                       help=MEAN_AFTER_HELP),
+    water_depth: Optional[float] = typer.Option(
+        None, "--water-depth", help="Water depth for the wave power (and the CWR), m "
+                                    "(default: deep water)."),
     hydro: Optional[Path] = typer.Option(None, "--hydro",
                                          help="Database netCDF (default: the shipped one)."),
     json_out: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
     timeseries: Optional[Path] = typer.Option(None, "--timeseries",
                                               help="Write the time series to this netCDF."),
 ) -> None:
-    """Simulate the body under a PTO tuned to an estimated (or constant) wave frequency."""
-    from wectune.control import CONTROLLERS
-    from wectune.hydro import OutOfGridWarning, load_database
-    from wectune.io import write_netcdf_atomic
-    from wectune.sim import simulate
+    """Simulate the body under a PTO tuned to an estimated (or constant) wave frequency.
 
-    if controller not in CONTROLLERS:
-        fail(f"--controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
-    if not (math.isfinite(dt) and dt > 0):
-        fail(f"--dt must be positive, got {dt!r}")
+    Runs one case of the per-record pipeline, exactly as a study or a sweep runs it: the
+    same record and case give the same numbers. CWR = mean absorbed power / (2 r × wave
+    power); the wave power uses deep water unless --water-depth is given.
+    """
+    from wectune.pipeline import (CaseSet, load_context, parse_controller, parse_estimator,
+                                  parse_fmax, parse_param, run_record)
+
+    params = dict(parse_param(p) for p in (param or []))
+    spec = parse_estimator(estimator, params)
+    ctrl = parse_controller(controller)
     fmax_N = parse_fmax(fmax)
-    kind, const = parse_estimator(estimator)
-    from wectune.waves import excitation_force, load_record, sea_state_statistics
+    check_positive("--dt", dt)
+    check_positive("--water-depth", water_depth)
+    cases = CaseSet.single(spec, ctrl, fmax_N, dt_s=dt, mean_after_s=mean_after_s,
+                           water_depth_m=water_depth)
+    from wectune.waves import load_record
 
-    db = load_database(hydro)
     rec = load_record(record)
-    with warnings.catch_warnings():
-        # A record's FFT grid runs from 0 to Nyquist, past the database grid by construction;
-        # the database's documented out-of-grid rule is intended there.
-        warnings.filterwarnings("ignore", category=OutOfGridWarning)
-        stats = sea_state_statistics(rec, db)
-        fe = excitation_force(rec, db)
-    omega_hat, est_info = omega_estimate(kind, const, fe, rec, stats)
-    res = simulate(fe, db, controller, omega_hat=omega_hat, fmax_N=fmax_N, dt_s=dt,
-                   wave_power_W_per_m=stats["wave_power_W_per_m"],
-                   timeseries=timeseries is not None)
-    m = res.metrics
-    payload = {k: m[k] for k in _JSON_KEYS}
-    payload.update({"record": record, "source": rec.source, **est_info})
-    payload.update({k: v for k, v in m.items() if k not in payload})
-    payload["sea_state"] = {k: stats[k] for k in ("Hs_m", "omega_p", "omega_e", "omega_1")
-                            if k in stats}
-
+    ctx = load_context(hydro)
+    result = run_record(rec, cases, ctx, timeseries=timeseries is not None)
+    payload = case_payload(result.dataset, spec)
+    payload["record_argument"] = record
     if timeseries is not None:
-        ds = res.timeseries
-        ds.attrs.update({"record": record, "estimator": est_info["estimator"],
-                         "controller": controller,
+        from wectune.io import write_netcdf_atomic
+
+        ts = result.detail.isel(estimator=0)
+        ts.attrs.update({"record": record, "estimator": spec.label, "controller": ctrl,
                          "fmax_N": "none" if fmax_N is None else fmax_N,
-                         "status": m["status"]})
-        write_netcdf_atomic(ds, timeseries)
+                         "status": payload["status"]})
+        write_netcdf_atomic(ts.drop_vars("estimator"), timeseries)
     if json_out:
         print_json(payload)
         return
+    m = payload
     lines = [
         f"record      {record}  ({rec.duration_s:.0f} s)",
-        f"estimator   {est_info['estimator']}   controller {controller}   fmax "
+        f"estimator   {spec.label}   controller {ctrl}   fmax "
         f"{'none' if fmax_N is None else f'{fmax_N:g} N'}",
         f"status      {m['status']}",
         f"CWR         {m['cwr']:.4f}",
@@ -130,6 +112,7 @@ def _simulate(
         f"P2A         {m['p2a']:.2f}   max force {m['max_force_N'] / 1e3:.1f} kN   "
         f"max excursion {m['max_excursion_m']:.2f} m",
         f"reactive    {m['reactive_ratio']:.3f} (net/absorbed)",
+        f"mean ω̂      {m['omega_hat_mean_rad_s']:.4f} rad/s (after {m['mean_after_s']:g} s)",
         f"elapsed     {m['elapsed_s'] * 1e3:.1f} ms",
     ]
     typer.echo("\n".join(lines))

@@ -6,7 +6,7 @@ from typing import List, Optional
 
 import typer
 
-from wectune.cli._common import fail, print_json, stop_signals_interrupt
+from wectune.cli._common import HYDRO_HELP, fail, print_json, stop_signals_interrupt
 
 
 def _study(
@@ -35,6 +35,8 @@ def _study(
                                help="Reuse per-record results of earlier identical runs."),
     progress: bool = typer.Option(True, "--progress/--no-progress",
                                   help="Show a progress bar on stderr."),
+    hydro: Optional[Path] = typer.Option(None, "--hydro", help=HYDRO_HELP + " Overrides the "
+                                         "configuration's database."),
 ) -> None:
     """Run the study: every sea state × estimator × controller × constraint, with results.nc,
     CSV tables, figures and a self-contained report.html."""
@@ -60,6 +62,8 @@ def _study(
         cfg, text = load_config(config), _read(config)
     if records:
         cfg = cfg.with_records(list(records))
+    if hydro is not None:
+        cfg = cfg.with_database(str(hydro.resolve()))
     from wectune.study.study import run_study
 
     with stop_signals_interrupt():

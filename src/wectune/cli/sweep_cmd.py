@@ -12,7 +12,7 @@ from typing import Optional
 
 import typer
 
-from wectune.cli._common import fail, print_json, stop_signals_interrupt
+from wectune.cli._common import HYDRO_HELP, fail, print_json, stop_signals_interrupt
 
 _HELP = ("Run every record (x estimator parameter grid point) on a Dask cluster into a Zarr "
          "store; resumable: a re-run does only what the store does not hold yet.\n\n"
@@ -31,9 +31,16 @@ def _config_and_specs(inputs: list[str]):
         fail(f"give at most one configuration file, got {', '.join(configs)}")
     cfg = load_config(configs[0]) if configs else default_config()
     if records:
-        cfg = cfg.with_records([str(Path(r).resolve()) if Path(r.partition("#")[0]).exists()
-                                else r for r in records])
+        cfg = cfg.with_records([_absolute(r) for r in records])
     return cfg, resolve_records(cfg)
+
+
+def _absolute(record: str) -> str:
+    """A record argument with its file made absolute (workers may run elsewhere)."""
+    path, sep, options = record.rpartition("#") if "#" in record else (record, "", "")
+    if Path(path).exists():
+        return str(Path(path).resolve()) + sep + options
+    return record
 
 
 def _fmt(value, digits: int = 3) -> str:
@@ -107,6 +114,8 @@ def register(app: typer.Typer) -> None:
             False, "--ship-records", help="Read the records here and send them to the "
                                           "workers (workers without access to the files)."),
         as_json: bool = typer.Option(False, "--json", help="Print JSON."),
+        hydro: Optional[Path] = typer.Option(None, "--hydro", help=HYDRO_HELP + " Overrides "
+                                             "the configuration's database."),
         progress: bool = typer.Option(True, "--progress/--no-progress",
                                       help="Progress bar on stderr."),
     ) -> None:
@@ -134,12 +143,17 @@ def register(app: typer.Typer) -> None:
             fail(f"--records-per-task must be at least 1, got {records_per_task}")
         if not (math.isfinite(commit_every) and commit_every > 0):
             fail(f"--commit-every must be a positive number of seconds, got {commit_every}")
+        from wectune.pipeline.executors import DaskExecutor
+
         cfg, specs = _config_and_specs(list(inputs))
+        if hydro is not None:
+            cfg = cfg.with_database(str(hydro.resolve()))
         grid = sw.load_param_grid(param_grid, cfg) if param_grid is not None else None
+        executor = DaskExecutor(scheduler=scheduler, n_workers=workers, window=window,
+                                records_per_task=records_per_task)
         with stop_signals_interrupt():
-            rep = sw.run_sweep(cfg, store, specs, grid=grid, scheduler=scheduler,
-                               n_workers=workers, window=window, progress=progress,
-                               flush_seconds=commit_every, records_per_task=records_per_task,
+            rep = sw.run_sweep(cfg, store, specs, grid=grid, executor=executor,
+                               progress=progress, flush_seconds=commit_every,
                                load_on="client" if ship_records else "worker")
         others = sorted(set(rep.groups_before) - set(rep.groups))
         if rep.new_groups and others:

@@ -5,19 +5,19 @@ from typing import List, Optional
 
 import typer
 
-from wectune.cli._common import print_json
+from wectune.cli._common import HYDRO_HELP, RECORD_HELP, check_positive, print_json
 from wectune.errors import WectuneError
 
 
 def _spectrum(record: str, hydro: Optional[str], as_json: bool,
               water_depth_m: Optional[float]) -> None:
-    from wectune.hydro import load_database
-    from wectune.waves import load_record, sea_state_statistics
+    from wectune.pipeline.context import load_database_only
+    from wectune.pipeline.record import record_statistics
+    from wectune.waves import load_record
 
+    check_positive("--water-depth", water_depth_m)
     rec = load_record(record)
-    db = load_database(hydro) if hydro else load_database()
-    depth = float("inf") if water_depth_m is None else water_depth_m
-    stats = sea_state_statistics(rec, db, water_depth_m=depth)
+    _, stats = record_statistics(rec, load_database_only(hydro), water_depth_m=water_depth_m)
     payload = {"record": rec.source, "fs_hz": rec.fs_hz, "duration_s": rec.duration_s,
                "n_samples": rec.n_samples,
                "start_time": None if rec.start_time is None else str(rec.start_time)}
@@ -67,10 +67,8 @@ def register(app: typer.Typer) -> None:
 
     @app.command("spectrum")
     def spectrum_cmd(
-        record: str = typer.Argument(..., help="builtin:two-wave, builtin:S1..S6, "
-                                     "regular:H=2,T=8, or a file path (path#block=N)"),
-        hydro: Optional[str] = typer.Option(None, "--hydro", help="hydrodynamic database "
-                                            "(netCDF); default: the shipped one"),
+        record: str = typer.Argument(..., help=RECORD_HELP),
+        hydro: Optional[str] = typer.Option(None, "--hydro", help=HYDRO_HELP),
         as_json: bool = typer.Option(False, "--json", help="print JSON"),
         water_depth: Optional[float] = typer.Option(
             None, "--water-depth", help="water depth for the wave power, m (default: deep "

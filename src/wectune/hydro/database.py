@@ -26,7 +26,6 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from scipy.optimize import brentq
 
 from wectune.constants import GRAVITY_M_S2, RHO_SEAWATER_KG_M3
 from wectune.errors import DataError, ParameterError
@@ -437,6 +436,8 @@ class HydroDatabase:
         if residual(lo) > 0 or residual(hi) < 0:
             raise DataError(f"{self.source}: the natural frequency sqrt(S/(m + A)) lies outside "
                             f"the grid [{lo:g}, {hi:g}] rad/s")
+        from scipy.optimize import brentq  # imported here: scipy.optimize is slow to import
+
         return float(brentq(residual, lo, hi, xtol=1e-12, rtol=1e-12))
 
     def content_hash(self) -> str:

@@ -8,9 +8,9 @@ direct-convolution integrator (scipy ``solve_ivp``) used for validation and benc
 :func:`prepare_force` puts a force on the simulation grid once for many runs, and
 :func:`simulate_many` runs many PTO settings on one force in one vectorised pass.
 """
+from wectune.constants import DEFAULT_DT_S, DEFAULT_FMAX_N
 from wectune.sim.simulator import (
-    DEFAULT_DT_S,
-    DEFAULT_FMAX_N,
+    METRICS,
     PreparedForce,
     SimulationResult,
     prepare_force,
@@ -18,5 +18,5 @@ from wectune.sim.simulator import (
     simulate_many,
 )
 
-__all__ = ["DEFAULT_DT_S", "DEFAULT_FMAX_N", "PreparedForce", "SimulationResult",
+__all__ = ["DEFAULT_DT_S", "DEFAULT_FMAX_N", "METRICS", "PreparedForce", "SimulationResult",
            "prepare_force", "simulate", "simulate_many"]

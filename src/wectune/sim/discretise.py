@@ -44,8 +44,6 @@ class DiscreteCummins:
         m + A∞, kg.
     stiffness_N_per_m : float
         Hydrostatic stiffness S, N/m.
-    radius_m : float
-        Body radius (for the capture width ratio), m.
     """
 
     phi: np.ndarray
@@ -55,7 +53,6 @@ class DiscreteCummins:
     dt_s: float
     inertia_kg: float
     stiffness_N_per_m: float
-    radius_m: float
 
 
 def continuous_matrices(inertia_kg: float, stiffness_N_per_m: float, rss
@@ -82,8 +79,8 @@ def continuous_matrices(inertia_kg: float, stiffness_N_per_m: float, rss
     return A, b, c_rad
 
 
-def discretise(inertia_kg: float, stiffness_N_per_m: float, rss, dt_s: float,
-               radius_m: float = float("nan")) -> DiscreteCummins:
+def discretise(inertia_kg: float, stiffness_N_per_m: float, rss, dt_s: float
+               ) -> DiscreteCummins:
     """Exact FOH discretisation of the Cummins state-space (see the module docstring)."""
     if not (np.isfinite(dt_s) and dt_s > 0):
         raise ParameterError(f"dt_s must be positive and finite, got {dt_s!r}")
@@ -98,7 +95,7 @@ def discretise(inertia_kg: float, stiffness_N_per_m: float, rss, dt_s: float,
     psi1 = E[:n, n].copy()
     psi2 = E[:n, n + 1].copy()
     return DiscreteCummins(phi, psi1 - psi2, psi2, c_rad, float(dt_s), float(inertia_kg),
-                           float(stiffness_N_per_m), float(radius_m))
+                           float(stiffness_N_per_m))
 
 
 class _IdentityCache:
@@ -141,7 +138,7 @@ def discrete_system(db, rss, dt_s: float) -> DiscreteCummins:
     """Cached :func:`discretise` for a database, its radiation state-space and a step."""
     def make() -> DiscreteCummins:
         return discretise(db.mass_kg + db.added_mass_inf_kg, db.hydrostatic_stiffness_N_per_m,
-                          rss, dt_s, db.radius_m)
+                          rss, dt_s)
 
     return _DISCRETE_CACHE.get((db, rss), (float(dt_s),), make)
 

@@ -1,4 +1,4 @@
-"""Putting the inputs on the simulation grid: band-limited upsampling and causal hold."""
+"""Putting the excitation force on the simulation grid: step choice and band-limited upsampling."""
 from __future__ import annotations
 
 import math
@@ -48,13 +48,3 @@ def upsample_band_limited(values: np.ndarray, factor: int) -> np.ndarray:
         spec[-1] *= 0.5
     fine = np.fft.irfft(spec, n * factor) * factor
     return fine[: (n - 1) * factor + 1]
-
-
-def hold_indices(t_est_s: np.ndarray, t_sim_s: np.ndarray) -> np.ndarray:
-    """Index of the latest estimate at or before each simulation time (zero-order hold).
-
-    Simulation times before the first estimate use the first one.
-    """
-    tol = 1e-9 * max(float(np.max(np.abs(t_sim_s), initial=1.0)), 1.0)
-    idx = np.searchsorted(t_est_s, t_sim_s + tol, side="right") - 1
-    return np.clip(idx, 0, t_est_s.size - 1)

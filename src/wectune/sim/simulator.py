@@ -4,8 +4,7 @@ Energy sign convention (README, "Physics and conventions"): the PTO force on the
 f_spring`` (after saturation). Absorbed energy ``E = ∫ −f_damping ẋ dt`` (≥ 0 for Bp ≥ 0),
 mean power ``P̄ = E / T``, instantaneous PTO power ``p = −fp ẋ``, PTO rating
 ``p2a = max|p| / P̄``, net reactive energy ``Er = ∫ −f_spring ẋ dt``, gross reactive energy
-``∫ |f_spring ẋ| dt``, ``reactive_ratio = Er / E`` (= P̄r / P̄), capture width ratio
-``CWR = P̄ / (2 r Pζ)``. Energy balance: ``∫ fe ẋ dt = ∫ −fp ẋ dt + ∫ (C z) ẋ dt + ΔE_stored``
+``∫ |f_spring ẋ| dt``, ``reactive_ratio = Er / E`` (= P̄r / P̄). Energy balance: ``∫ fe ẋ dt = ∫ −fp ẋ dt + ∫ (C z) ẋ dt + ΔE_stored``
 with ``E_stored = ½ (m + A∞) ẋ² + ½ S x²``; its relative residual is reported.
 """
 from __future__ import annotations
@@ -17,17 +16,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from wectune.control import PTOSchedule, pto_gains
+from wectune.constants import DEFAULT_DT_S, DEFAULT_FMAX_N
+from wectune.control import PTOSchedule
 from wectune.errors import ParameterError
 from wectune.sim import _kernel
 from wectune.sim.discretise import discrete_system, state_space_for
-from wectune.sim.resample import hold_indices, simulation_step, upsample_band_limited
+from wectune.sim.resample import simulation_step, upsample_band_limited
 
-#: Default saturation of the PTO force (PC) or of each PTO term (RC), N.
-DEFAULT_FMAX_N = 5e5
-
-#: Default upper bound of the simulation step, s.
-DEFAULT_DT_S = 0.1
 
 #: |x| beyond which a run is declared diverged, m (a physically meaningless excursion).
 DEFAULT_X_LIMIT_M = 1e4
@@ -186,7 +181,8 @@ def _prepare(values: np.ndarray, dt_in: float, t0: float, dt_requested: float) -
     t_in = t0 + dt_in * np.arange(values.size)
     fe_sim = upsample_band_limited(values, factor)
     t_sim = t0 + dt * np.arange(fe_sim.size)
-    hold = _hold_map(t_in, t_in, factor, fe_sim.size, t_sim)
+    # Every factor-th simulation sample starts a new input sample (zero-order hold).
+    hold = np.minimum(np.arange(fe_sim.size) // factor, t_in.size - 1)
     return PreparedForce(_read_only(values.copy()), dt_in, t0, dt_requested, dt, factor,
                          _read_only(fe_sim), _read_only(t_in), _read_only(t_sim),
                          _read_only(hold))
@@ -203,73 +199,10 @@ def _prepared(fe, dt_s: float | None) -> PreparedForce:
     return prepare_force(fe, DEFAULT_DT_S if dt_s is None else dt_s)
 
 
-def _estimate_series(omega_hat, t_in: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Times (s) and values (rad/s) of the frequency estimate."""
-    if isinstance(omega_hat, xr.Dataset):
-        if "omega_rad_s" not in omega_hat:
-            raise ParameterError("omega_hat: Dataset has no 'omega_rad_s' variable")
-        omega_hat = omega_hat["omega_rad_s"]
-    if isinstance(omega_hat, xr.DataArray) and omega_hat.ndim == 1:
-        if "time" not in omega_hat.coords:
-            raise ParameterError("omega_hat: DataArray needs a 'time' coordinate (s)")
-        t = np.asarray(omega_hat["time"].values, dtype=float)
-        if np.any(np.diff(t) <= 0):
-            raise ParameterError("omega_hat: the time coordinate must be increasing")
-        return t, np.asarray(omega_hat.values, dtype=float)
-    w = np.asarray(omega_hat, dtype=float)
-    if w.ndim == 0:
-        return t_in[:1], w.reshape(1)
-    w = w.reshape(-1)
-    if w.size != t_in.size:
-        raise ParameterError(f"omega_hat: {w.size} samples but the excitation force has "
-                             f"{t_in.size}; give a constant, an array on the force's grid or "
-                             "a DataArray with a 'time' coordinate")
-    return t_in, w
-
-
-def _hold_map(t_est: np.ndarray, t_in: np.ndarray, factor: int, n_sim: int,
-              t_sim: np.ndarray) -> np.ndarray:
-    """Index into the estimate series of the estimate held at each simulation sample."""
-    if t_est.size == t_in.size and (t_est is t_in or np.array_equal(t_est, t_in)):
-        # Estimates on the force's grid: every factor-th simulation sample starts a new one.
-        return np.minimum(np.arange(n_sim) // factor, t_in.size - 1)
-    return hold_indices(t_est, t_sim)
-
-
-def _estimate_hold(force: PreparedForce, t_est: np.ndarray) -> np.ndarray:
-    """Hold map of an estimate series onto the simulation grid (the force's own if equal)."""
-    t_in = force.t_in_s
-    if t_est is t_in or (t_est.size == t_in.size and np.array_equal(t_est, t_in)):
-        return force.hold_index
-    return hold_indices(t_est, force.t_sim_s)
-
-
-def _on_grid(values, idx_est: np.ndarray, idx_in: np.ndarray, n_est: int, n_in: int,
-             what: str) -> np.ndarray:
-    """Expand a constant or a series on the estimate (or force) grid onto the simulation grid."""
-    vals = np.asarray(values, dtype=float).reshape(-1)
-    if vals.size == 1:
-        return np.full(idx_in.size, float(vals[0]))
-    if vals.size == n_est:
-        return np.ascontiguousarray(vals[idx_est])
-    if vals.size == n_in:
-        return np.ascontiguousarray(vals[idx_in])
-    raise ParameterError(f"{what}: {vals.size} samples, expected 1, {n_est} or {n_in}")
-
-
-def _nan_metrics() -> dict:
-    keys = ("energy_absorbed_J", "mean_power_W", "cwr", "p2a", "max_force_N",
-            "max_power_W", "max_excursion_m", "max_velocity_m_s", "reactive_energy_net_J",
-            "reactive_energy_gross_J", "reactive_ratio", "energy_excitation_J",
-            "energy_radiated_J", "energy_stored_change_J", "energy_balance_rel_error")
-    return {k: math.nan for k in keys}
-
-
-def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float | None = DEFAULT_FMAX_N,
-             dt_s: float | None = None, rss=None, wave_power_W_per_m: float | None = None,
-             timeseries: bool = False, schedule: PTOSchedule | None = None,
+def simulate(fe, db, schedule: PTOSchedule, *, fmax_N: float | None = DEFAULT_FMAX_N,
+             dt_s: float | None = None, rss=None, timeseries: bool = False,
              x_limit_m: float = DEFAULT_X_LIMIT_M) -> SimulationResult:
-    """Simulate the body in heave under a PTO tuned to ω̂(t), from rest.
+    """Simulate the body in heave from rest under a PTO schedule.
 
     Parameters
     ----------
@@ -280,12 +213,10 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
         upsampled band-limited.
     db : HydroDatabase
         Body and hydrodynamic coefficients.
-    controller : {"passive", "reactive"}
-        PTO law (:func:`wectune.control.pto_gains`).
-    omega_hat : float, array_like, xarray.DataArray or xarray.Dataset
-        Estimated frequency, rad/s: a constant, an array on the force's input grid, or a series
-        with a ``time`` coordinate (e.g. an estimator's output Dataset). Held constant until
-        the next estimate (zero-order hold, causal).
+    schedule : PTOSchedule
+        The PTO gains (:func:`wectune.control.pto_gains` of a controller at an estimated
+        frequency, or :meth:`PTOSchedule.custom`): a constant or a series on the force's
+        input grid, each value held until the next input sample (zero-order hold, causal).
     fmax_N : float or None
         Saturation of the PTO force (PC) or of each term (RC), N; ``None`` or ``inf`` for none.
     dt_s : float, optional
@@ -294,35 +225,24 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
         force's sampling interval (reported as ``metrics["dt_s"]``).
     rss : RadiationStateSpace, optional
         Radiation state-space; by default fitted once per database object and cached.
-    wave_power_W_per_m : float, optional
-        Incident wave power per metre of crest, W/m, for the CWR (NaN without it).
     timeseries : bool
         Also return time series (x, ẋ, fe, fp and its terms, ω̂, Bp, Sp, cumulative energies).
-    schedule : PTOSchedule, optional
-        Gains given directly instead of ``controller`` + ``omega_hat`` (constant or on the
-        force's input grid). ``schedule=pto_gains(controller, w, db)`` gives the same result
-        as ``controller=controller, omega_hat=w`` for ``w`` on the force's grid, so gains can
-        be computed once and reused across PTO limits.
     x_limit_m : float
         |x| beyond which the run stops with status ``"diverged"``, m.
 
     Returns
     -------
     SimulationResult
-        ``metrics`` holds: cwr, energy_absorbed_J, mean_power_W, wave_power_W_per_m, p2a,
-        max_force_N, max_power_W, max_excursion_m, max_velocity_m_s, reactive_energy_net_J,
-        reactive_energy_gross_J, reactive_ratio, energy_excitation_J, energy_radiated_J,
-        energy_stored_change_J, energy_balance_rel_error, n_clamped, n_nonfinite,
-        n_saturated_damping, n_saturated_spring, status ("ok" / "diverged"),
-        diverged_at_s, duration_s, dt_s, n_steps, controller, fmax_N, elapsed_s (wall time of
-        this call, excluding the one-time kernel load and model set-up), model_setup_s (the
-        radiation fit and discretisation when not cached). A diverged run has NaN energy
-        metrics.
+        ``metrics`` holds the quantities of :data:`METRICS` (energies, extremes and counts of
+        the run, with the units given there), ``status`` ("ok" / "diverged") and
+        ``controller``. A diverged run has NaN energy metrics. Ratios to the incident wave
+        power (CWR) are not the simulator's: :mod:`wectune.pipeline` forms them from the
+        record's statistics.
 
     Raises
     ------
     ParameterError
-        Bad controller, fmax, step, or inputs of inconsistent length.
+        Bad schedule, fmax, step, or inputs of inconsistent length.
     """
     _ensure_compiled()
     start = time.perf_counter()
@@ -331,27 +251,16 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
         raise ParameterError(f"fmax_N must be positive (or None for no saturation), got {fmax_N!r}")
     if not (math.isfinite(x_limit_m) and x_limit_m > 0):
         raise ParameterError(f"x_limit_m must be positive and finite, got {x_limit_m!r}")
+    if not isinstance(schedule, PTOSchedule):
+        raise ParameterError(f"simulate: schedule must be a PTOSchedule (wectune.control."
+                             f"pto_gains), got {type(schedule).__name__}")
     force = _prepared(fe, dt_s)
     dt = force.dt_s
-    fe_sim, t_in, t_sim, idx_in = force.fe_sim_N, force.t_in_s, force.t_sim_s, force.hold_index
-
-    if schedule is None:
-        if omega_hat is None:
-            raise ParameterError("simulate: give omega_hat (or a PTO schedule)")
-        t_est, w_est = _estimate_series(omega_hat, t_in)
-        schedule = pto_gains(controller, w_est, db)
-        idx_est = _estimate_hold(force, t_est)
-    else:
-        # Gains given directly are a constant or a series on the force's grid; the frequency
-        # they were tuned to (NaN for custom gains) is carried through for the metrics.
-        t_est, idx_est = t_in, idx_in
-        controller = schedule.controller
-    bp = _on_grid(schedule.damping_N_s_per_m, idx_est, idx_in, t_est.size, t_in.size,
-                  "PTO damping")
-    sp = _on_grid(schedule.stiffness_N_per_m, idx_est, idx_in, t_est.size, t_in.size,
-                  "PTO stiffness")
-    omega_sim = _on_grid(schedule.omega_used_rad_s, idx_est, idx_in, t_est.size, t_in.size,
-                         "omega_hat")
+    fe_sim, t_sim, idx_in = force.fe_sim_N, force.t_sim_s, force.hold_index
+    n_in = force.t_in_s.size
+    bp = _on_input_grid(schedule.damping_N_s_per_m, n_in, "PTO damping")[idx_in]
+    sp = _on_input_grid(schedule.stiffness_N_per_m, n_in, "PTO stiffness")[idx_in]
+    omega_sim = _on_input_grid(schedule.omega_used_rad_s, n_in, "omega_hat")[idx_in]
 
     # Building the model (radiation fit, matrix exponential) is one-time, cached work like
     # loading the database: it is reported apart and kept out of elapsed_s.
@@ -363,8 +272,7 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
     ts = np.zeros((6, n_t if timeseries else 0))
     status, n_done, acc, state = _kernel.run(sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, fe_sim,
                                              bp, sp, dt, fmax, float(x_limit_m), ts)
-    metrics = _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule,
-                       wave_power_W_per_m, controller, fmax, omega_sim)
+    metrics = _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule)
     series = None
     if timeseries:
         series = _timeseries(ts, t_sim, fe_sim, bp, sp, omega_sim, n_done)
@@ -374,7 +282,6 @@ def simulate(fe, db, controller: str = "passive", omega_hat=None, fmax_N: float 
 
 
 def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
-                  wave_power_W_per_m: float | None = None,
                   x_limit_m: float = DEFAULT_X_LIMIT_M) -> list[SimulationResult]:
     """Simulate several PTO settings on one excitation force in one compiled pass.
 
@@ -393,7 +300,7 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
         Per run: the PTO gains (a constant or a series on the force's input grid,
         :func:`wectune.control.pto_gains`) and the saturation ``fmax_N`` of the PTO force
         (PC) or of each term (RC), N (``None`` or ``inf`` for none).
-    dt_s, rss, wave_power_W_per_m, x_limit_m
+    dt_s, rss, x_limit_m
         As for :func:`simulate`.
 
     Returns
@@ -421,7 +328,6 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
     fmax = np.empty(n_runs)
     bp_in = np.empty((n_in, n_runs))
     sp_in = np.empty((n_in, n_runs))
-    omega_means = []
     schedules = []
     for r, (schedule, fmax_N) in enumerate(runs):
         if not isinstance(schedule, PTOSchedule):
@@ -432,12 +338,10 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
             raise ParameterError(f"simulate_many: run {r}: fmax_N must be positive (or None "
                                  f"for no saturation), got {fmax_N!r}")
         fmax[r] = f
-        bp_in[:, r] = _on_input_grid(schedule.damping_N_s_per_m, n_in, r, "PTO damping")
-        sp_in[:, r] = _on_input_grid(schedule.stiffness_N_per_m, n_in, r, "PTO stiffness")
-        omega = _on_input_grid(schedule.omega_used_rad_s, n_in, r, "omega_hat")
-        # The mean over the simulation samples, as simulate() reports it.
-        omega_sim = omega[force.hold_index]
-        omega_means.append(omega_sim)
+        where = f"simulate_many: run {r}: "
+        bp_in[:, r] = _on_input_grid(schedule.damping_N_s_per_m, n_in, where + "PTO damping")
+        sp_in[:, r] = _on_input_grid(schedule.stiffness_N_per_m, n_in,
+                                     where + "PTO stiffness")
         schedules.append(schedule)
     setup_start = time.perf_counter()
     rss = state_space_for(db, rss)
@@ -450,8 +354,7 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
     results = []
     for r, schedule in enumerate(schedules):
         m = _metrics(int(status[r]), int(n_done[r]), acc[r], state[:, r], sysd, dt, n_t,
-                     force.t_sim_s, schedule, wave_power_W_per_m, schedule.controller,
-                     float(fmax[r]), omega_means[r])
+                     force.t_sim_s, schedule)
         m["model_setup_s"] = setup_s / n_runs
         results.append(SimulationResult(m, None))
     elapsed = (time.perf_counter() - start - setup_s) / n_runs
@@ -460,25 +363,59 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
     return results
 
 
-def _on_input_grid(values, n_in: int, run: int, what: str) -> np.ndarray:
+def _on_input_grid(values, n_in: int, what: str) -> np.ndarray:
     """A constant or a series on the force's input grid, as n_in values."""
     vals = np.asarray(values, dtype=float).reshape(-1)
     if vals.size == 1:
         return np.full(n_in, float(vals[0]))
     if vals.size == n_in:
         return vals
-    raise ParameterError(f"simulate_many: run {run}: {what}: {vals.size} samples, expected 1 "
-                         f"or {n_in} (the force's input grid)")
+    raise ParameterError(f"{what}: {vals.size} samples, expected 1 or {n_in} (the force's "
+                         "input grid)")
 
 
-def _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule, wave_power,
-             controller, fmax, omega_sim) -> dict:
+#: Every number :func:`simulate` reports: name -> (units, description). The one table of the
+#: simulator's quantities; the pipeline's datasets take their ``units`` from it.
+METRICS: dict[str, tuple[str, str]] = {
+    "energy_absorbed_J": ("J", "absorbed energy, integral of -f_damping * velocity"),
+    "mean_power_W": ("W", "mean absorbed power"),
+    "p2a": ("1", "PTO rating: peak over mean absorbed power"),
+    "max_force_N": ("N", "largest |PTO force|"),
+    "max_power_W": ("W", "largest |instantaneous PTO power|"),
+    "max_excursion_m": ("m", "largest |heave position|"),
+    "max_velocity_m_s": ("m/s", "largest |heave velocity|"),
+    "reactive_energy_net_J": ("J", "net reactive energy, integral of -f_spring * velocity"),
+    "reactive_energy_gross_J": ("J", "gross reactive energy, integral of |f_spring * velocity|"),
+    "reactive_ratio": ("1", "net reactive over absorbed energy"),
+    "energy_excitation_J": ("J", "work of the excitation force"),
+    "energy_radiated_J": ("J", "energy radiated away"),
+    "energy_stored_change_J": ("J", "change of the stored (kinetic + potential) energy"),
+    "energy_balance_rel_error": ("1", "relative residual of the energy balance"),
+    "n_clamped": ("1", "PTO tuning frequencies clamped to the database grid or replaced"),
+    "n_nonfinite": ("1", "non-finite PTO tuning frequencies (held from the last finite)"),
+    "n_saturated_damping": ("1", "steps with the damping term (PC: the force) saturated"),
+    "n_saturated_spring": ("1", "steps with the spring term saturated"),
+    "diverged_at_s": ("s", "time the run diverged (NaN: it did not)"),
+    "duration_s": ("s", "simulated duration"),
+    "dt_s": ("s", "simulation step"),
+    "n_steps": ("1", "simulation steps"),
+    "elapsed_s": ("s", "wall-clock time of the run (varies from run to run)"),
+    "model_setup_s": ("s", "wall-clock time of the model set-up (varies from run to run)"),
+}
+
+#: Metrics that are NaN when a run diverges.
+_ENERGY_METRICS = ("energy_absorbed_J", "mean_power_W", "p2a", "max_force_N", "max_power_W",
+                   "max_excursion_m", "max_velocity_m_s", "reactive_energy_net_J",
+                   "reactive_energy_gross_J", "reactive_ratio", "energy_excitation_J",
+                   "energy_radiated_J", "energy_stored_change_J", "energy_balance_rel_error")
+
+
+def _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule) -> dict:
     duration = dt * (n_t - 1)
     m: dict = {
         "status": "ok" if status == _kernel.STATUS_OK else "diverged",
         "diverged_at_s": math.nan if status == _kernel.STATUS_OK else float(t_sim[n_done - 1]),
-        "controller": controller,
-        "fmax_N": fmax if math.isfinite(fmax) else None,
+        "controller": schedule.controller,
         "dt_s": dt,
         "duration_s": duration,
         "n_steps": int(n_t - 1),
@@ -486,12 +423,9 @@ def _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule, wave_po
         "n_nonfinite": int(schedule.n_nonfinite),
         "n_saturated_damping": int(acc[_kernel.ACC_N_SAT_DAMPING]),
         "n_saturated_spring": int(acc[_kernel.ACC_N_SAT_SPRING]),
-        "omega_hat_mean_rad_s": float(np.mean(omega_sim)) if np.isfinite(omega_sim).all()
-        else math.nan,
-        "wave_power_W_per_m": math.nan if wave_power is None else float(wave_power),
     }
     if status != _kernel.STATUS_OK:
-        m.update(_nan_metrics())
+        m.update({k: math.nan for k in _ENERGY_METRICS})
         return m
     e_abs = float(acc[_kernel.ACC_E_ABSORBED])
     e_r = float(acc[_kernel.ACC_E_REACTIVE])
@@ -502,11 +436,9 @@ def _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule, wave_po
     e_rad = float(acc[_kernel.ACC_E_RADIATED])
     residual = e_exc - (e_abs + e_r + e_rad + stored)
     scale = max(abs(e_exc), abs(e_abs) + abs(e_r) + abs(e_rad) + abs(stored))
-    width = 2.0 * sysd.radius_m
     m.update({
         "energy_absorbed_J": e_abs,
         "mean_power_W": p_mean,
-        "cwr": p_mean / (width * m["wave_power_W_per_m"]) if wave_power else math.nan,
         "p2a": float(acc[_kernel.ACC_MAX_POWER]) / p_mean if p_mean > 0 else math.nan,
         "max_force_N": float(acc[_kernel.ACC_MAX_FORCE]),
         "max_power_W": float(acc[_kernel.ACC_MAX_POWER]),

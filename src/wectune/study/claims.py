@@ -88,7 +88,7 @@ class _View:
         self.by_method: dict[str, str] = {}
         for name, method in zip(ds["estimator"].values, methods):
             self.by_method.setdefault(str(method), str(name))
-        labels = [str(s) for s in ds["sea_state"].values]
+        labels = [str(s) for s in ds["record"].values]
         self.two_wave = two_wave if two_wave in labels else None
         self.seas = [s for s in labels if s != two_wave and not s.startswith("regular")]
         self.constrained = self._constraint(constrained=True)
@@ -109,17 +109,17 @@ class _View:
 
     def omega(self, method: str, seas: list[str]) -> np.ndarray:
         return self.ds["omega_hat_mean"].sel(estimator=self.est(method),
-                                             sea_state=seas).values.astype(float)
+                                             record=seas).values.astype(float)
 
     def stat(self, name: str, seas: list[str]) -> np.ndarray:
-        return self.ds[name].sel(sea_state=seas).values.astype(float)
+        return self.ds[name].sel(record=seas).values.astype(float)
 
     def gains(self, controller: str, constraint: str, over: str) -> tuple[dict, list[str]]:
         """E_HHT / E_over per sea state (ok runs only); also the sea states left out."""
         ds = self.ds
         out, left_out = {}, []
         for s in self.seas:
-            sel = dict(sea_state=s, controller=controller, constraint=constraint)
+            sel = dict(record=s, controller=controller, constraint=constraint)
             e_h = ds["energy_absorbed_J"].sel(estimator=self.est("hht"), **sel)
             e_o = ds["energy_absorbed_J"].sel(estimator=self.est(over), **sel)
             ok = (str(ds["status"].sel(estimator=self.est("hht"), **sel).values) == "ok"
@@ -283,7 +283,7 @@ def _claim_unconstrained_rc(view: _View) -> Claim:
         "(draught 4 m).", require_all=False)
     if claim.verdict == "not evaluated":
         return claim
-    sel = dict(controller="reactive", constraint=view.unconstrained, sea_state=view.seas)
+    sel = dict(controller="reactive", constraint=view.unconstrained, record=view.seas)
     exc = view.ds["max_excursion_m"].sel(sel) if "max_excursion_m" in view.ds else None
     if exc is not None:
         ok = view.ds["status"].sel(sel) == "ok"

@@ -23,49 +23,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from wectune.errors import ConfigError
+from wectune.errors import ConfigError, ParameterError
+from wectune.pipeline.cases import (CONTROLLERS, CaseError, CaseSet, ConstraintSpec,
+                                    EstimatorSpec, estimator_spec, parse_controller)
 
-#: Estimation methods a study can use; "constant" tunes at a fixed frequency of the record.
-ESTIMATION_METHODS = ("ekf", "fll", "hht", "constant")
-#: Frequencies of a record a constant-tuned baseline can use (keys of sea_state_statistics).
-CONSTANT_TARGETS = ("omega_p", "omega_e", "omega_1", "force_omega_e", "force_omega_1")
-CONTROLLERS = ("passive", "reactive")
 SHIPPED_DATABASE = "shipped"
 DEFAULT_CONFIG_RESOURCE = "study_default.toml"
-
-
-@dataclass(frozen=True)
-class EstimatorSpec:
-    """One entry of the estimator axis.
-
-    Attributes
-    ----------
-    name : str
-        Label on the ``estimator`` coordinate (e.g. ``"EKF"``).
-    method : str
-        ``"ekf"``, ``"fll"``, ``"hht"`` or ``"constant"``.
-    params : dict
-        Keyword arguments of :func:`wectune.estimators.make_estimator` (empty: its defaults).
-    at : str or None
-        For ``constant``: which frequency of the record to tune at (one of
-        :data:`CONSTANT_TARGETS`), unless ``value_rad_s`` is given.
-    value_rad_s : float or None
-        For ``constant``: a fixed frequency, rad/s.
-    """
-
-    name: str
-    method: str
-    params: dict = field(default_factory=dict)
-    at: str | None = None
-    value_rad_s: float | None = None
-
-
-@dataclass(frozen=True)
-class ConstraintSpec:
-    """One entry of the constraint axis: ``fmax_N`` None means unconstrained (N)."""
-
-    name: str
-    fmax_N: float | None
 
 
 @dataclass(frozen=True)
@@ -176,10 +139,34 @@ class StudyConfig:
         text = json.dumps(self.computation_dict(), sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()
 
+    @property
+    def cases(self) -> CaseSet:
+        """The part of the configuration that determines a record's numbers."""
+        return CaseSet(self.estimators, self.controllers, self.constraints, dt_s=self.dt_s,
+                       mean_after_s=self.mean_after_s, water_depth_m=self.water_depth_m)
+
+    @property
+    def context_spec(self):
+        """How a worker loads this configuration's body."""
+        from wectune.pipeline.tasks import ContextSpec
+
+        return ContextSpec(None if self.database == SHIPPED_DATABASE else self.database,
+                           self.radiation_rel_tol)
+
+    def with_database(self, database: str) -> "StudyConfig":
+        """Copy of this configuration on another hydrodynamic database (a netCDF path)."""
+        return _replace(self, database=database)
+
     def with_records(self, paths: list[str]) -> "StudyConfig":
-        """Copy of this configuration running on ``paths`` (record specs, files, folders)."""
-        specs = tuple(p for p in paths if _is_spec(p))
-        files = tuple(p for p in paths if not _is_spec(p))
+        """Copy of this configuration running on ``paths`` (record specs, files, folders).
+
+        Builtins, regular waves and files with options (``path#block=1``) are records as
+        they stand; files, folders and globs are split into blocks of ``block_length_s``.
+        """
+        from wectune.waves.specs import is_record_spec
+
+        specs = tuple(p for p in paths if is_record_spec(p))
+        files = tuple(p for p in paths if not is_record_spec(p))
         records = RecordsSpec(specs=specs, paths=files, pattern=self.records.pattern,
                               block_length_s=self.records.block_length_s, max_records=None)
         return _replace(self, records=records)
@@ -328,47 +315,17 @@ def _parse_estimators(items, origin: str) -> tuple[EstimatorSpec, ...]:
         c = _Checker(table, f"estimators[{i}]", origin)
         name = c.get("name", str)
         method = c.get("method", str)
-        if method not in ESTIMATION_METHODS:
-            raise c.error("method", f"must be one of {', '.join(ESTIMATION_METHODS)}, "
-                                    f"got {method!r}")
         params = dict(c.get("params", dict, {}))
         at = c.get("at", str, None)
         value = c.get("value_rad_s", float, None)
         c.finish()
-        if method == "constant":
-            if params:
-                raise c.error("params", "a constant-tuned baseline takes no parameters "
-                                        "(use 'at' or 'value_rad_s')")
-            if (at is None) == (value is None):
-                raise c.error("at", "a constant-tuned baseline needs exactly one of 'at' "
-                                    f"({', '.join(CONSTANT_TARGETS)}) or 'value_rad_s'")
-            if at is not None and at not in CONSTANT_TARGETS:
-                raise c.error("at", f"must be one of {', '.join(CONSTANT_TARGETS)}, got {at!r}")
-            if value is not None and not (math.isfinite(value) and value > 0):
-                raise c.error("value_rad_s", f"must be a positive frequency, got {value!r}")
-        else:
-            if at is not None or value is not None:
-                raise c.error("at" if at is not None else "value_rad_s",
-                              f"only a 'constant' estimator takes this key, not {method!r}")
-            _check_estimator_params(method, params, c)
-        out.append(EstimatorSpec(name=name, method=method, params=params, at=at,
-                                 value_rad_s=value))
+        try:
+            out.append(estimator_spec(method, name=name, params=params, at=at,
+                                      value_rad_s=value, where=c.where))
+        except CaseError as exc:
+            raise ConfigError(f"{origin}: key '{exc.key}': {exc.problem}") from None
     _unique([e.name for e in out], "estimators", "name", origin)
     return tuple(out)
-
-
-def _check_estimator_params(method: str, params: dict, c: _Checker) -> None:
-    """Build the estimator once so a bad parameter fails at load time, naming the key."""
-    from wectune.errors import WectuneError
-
-    try:
-        from wectune.estimators import make_estimator
-    except ImportError:  # estimators not importable: parameters are checked when run
-        return
-    try:
-        make_estimator(method, **params)
-    except (WectuneError, TypeError, ValueError) as exc:
-        raise c.error("params", str(exc)) from None
 
 
 def _parse_control(table: dict, origin: str) -> tuple[str, ...]:
@@ -377,12 +334,15 @@ def _parse_control(table: dict, origin: str) -> tuple[str, ...]:
     c.finish()
     if not controllers:
         raise c.error("controllers", "at least one controller is required")
+    names = []
     for i, name in enumerate(controllers):
-        if name not in CONTROLLERS:
+        try:
+            names.append(parse_controller(name, where=f"controllers[{i}]"))
+        except ParameterError:
             raise c.error(f"controllers[{i}]", f"must be one of {', '.join(CONTROLLERS)}, "
-                                               f"got {name!r}")
-    _unique(list(controllers), "control.controllers", None, origin)
-    return controllers
+                                               f"got {name!r}") from None
+    _unique(names, "control.controllers", None, origin)
+    return tuple(names)
 
 
 def _parse_constraints(items, origin: str) -> tuple[ConstraintSpec, ...]:
@@ -495,6 +455,22 @@ def loads_config(text: str, origin: str = "configuration",
     return parse_config(data, origin, base)
 
 
+def _read_text(path: Path, what: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: {what} file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read {what} file: {exc}") from None
+
+
+def _read_toml(path: Path, what: str) -> dict:
+    try:
+        return tomllib.loads(_read_text(path, what))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+
+
 def load_config(path: str | Path) -> StudyConfig:
     """Read and validate a study configuration file.
 
@@ -504,13 +480,7 @@ def load_config(path: str | Path) -> StudyConfig:
         The file is missing, not TOML, or a key is unknown, of the wrong type or impossible.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: configuration file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: cannot read configuration file: {exc}") from None
-    return loads_config(text, str(path), path.resolve().parent)
+    return loads_config(_read_text(path, "configuration"), str(path), path.resolve().parent)
 
 
 def default_config_text() -> str:
@@ -529,6 +499,79 @@ def config_to_json(cfg: StudyConfig) -> str:
     return json.dumps(copy.deepcopy(cfg.to_dict()), sort_keys=True, indent=2, default=str)
 
 
-def params_dict(spec: EstimatorSpec) -> dict[str, Any]:
-    """A copy of an estimator's parameters (safe to pass as keyword arguments)."""
-    return dict(spec.params)
+# ---------------------------------------------------------------------------------------------
+# parameter grids of a sweep
+
+
+def load_param_grid(path: str | Path, cfg: StudyConfig) -> list[dict[str, dict[str, Any]]]:
+    """Read a parameter grid (TOML) and return its points, crossed in full.
+
+    The file has one table per estimator of the configuration (by its ``name``), each key a
+    parameter of that estimator with an array of values::
+
+        [FLL]
+        gamma = [0.08, 0.16, 0.32]
+        kappa = [1.0, 1.4142]
+
+        [EKF]
+        q_omega = [1e-5, 1e-4]
+
+    gives 3 × 2 × 2 = 12 points. Each point is ``{estimator name: {param: value}}``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the key: unknown estimator, empty or non-array values, a value
+        the estimator refuses.
+    """
+    import itertools
+
+    path = Path(path)
+    data = _read_toml(path, "parameter grid")
+    by_name = {e.name: e for e in cfg.estimators}
+    axes: list[tuple[str, str, list]] = []
+    for est_name, table in data.items():
+        if est_name not in by_name:
+            raise ConfigError(f"{path}: key '{est_name}': no estimator of that name in the "
+                              f"configuration (have {', '.join(by_name)})")
+        if by_name[est_name].is_constant:
+            raise ConfigError(f"{path}: key '{est_name}': a constant-tuned baseline has no "
+                              "parameters to sweep")
+        if not isinstance(table, dict) or not table:
+            raise ConfigError(f"{path}: key '{est_name}': must be a table of parameter = "
+                              "[values]")
+        for param, values in table.items():
+            key = f"{est_name}.{param}"
+            if not isinstance(values, list) or not values:
+                raise ConfigError(f"{path}: key '{key}': must be a non-empty array of values")
+            if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
+                raise ConfigError(f"{path}: key '{key}': values repeat ({values!r})")
+            axes.append((est_name, param, values))
+    if not axes:
+        raise ConfigError(f"{path}: the parameter grid is empty")
+    points = []
+    for combo in itertools.product(*(values for _, _, values in axes)):
+        point: dict[str, dict[str, Any]] = {}
+        for (est_name, param, _), value in zip(axes, combo):
+            point.setdefault(est_name, {})[param] = value
+        points.append(point)
+    for point in points:
+        for est_name, params in point.items():
+            spec = by_name[est_name]
+            try:
+                estimator_spec(spec.method, name=spec.name, params={**spec.params, **params},
+                               where=est_name)
+            except CaseError as exc:
+                raise ConfigError(f"{path}: key '{est_name}' with {params}: "
+                                  f"{exc.problem}") from None
+    return points
+
+
+def apply_grid_point(cfg: StudyConfig, point: dict[str, dict[str, Any]]) -> StudyConfig:
+    """Copy of ``cfg`` whose estimators take the parameters of ``point`` (over their own)."""
+    import dataclasses
+
+    estimators = tuple(
+        dataclasses.replace(e, params={**e.params, **point[e.name]}) if e.name in point else e
+        for e in cfg.estimators)
+    return dataclasses.replace(cfg, estimators=estimators)

@@ -142,7 +142,7 @@ def _bars(ax, ds: xr.Dataset, name: str, seas: list[str], ylabel: str, **sel) ->
     width = 0.8 / max(len(ests), 1)
     x = np.arange(len(seas))
     for i, est in enumerate(ests):
-        vals = _ok(ds, name, estimator=est, **sel).sel(sea_state=seas).values
+        vals = _ok(ds, name, estimator=est, **sel).sel(record=seas).values
         ax.bar(x + (i - (len(ests) - 1) / 2) * width, vals, width, label=est,
                color=_style(ds, est).get("color"))
     ax.set_xticks(x, seas)
@@ -208,8 +208,8 @@ def rc_rating_figure(ds: xr.Dataset, seas: list[str], constraints: list[str],
         axes[0, j].set_title(f"({chr(97 + j)}) PTO rating, {_constraint_title(ds, k)}")
         ax = axes[1, j]
         for est in ds["estimator"].values:
-            cwr = _ok(ds, "cwr", estimator=est, **sel).sel(sea_state=seas).values
-            ratio = _ok(ds, "reactive_ratio", estimator=est, **sel).sel(sea_state=seas).values
+            cwr = _ok(ds, "cwr", estimator=est, **sel).sel(record=seas).values
+            ratio = _ok(ds, "reactive_ratio", estimator=est, **sel).sel(record=seas).values
             style = _style(ds, str(est))
             ax.plot(cwr, 100 * ratio, marker="o", ls="none", color=style.get("color"),
                     label=str(est))
@@ -333,10 +333,10 @@ def make_figures(ds: xr.Dataset, spectra: dict[str, xr.Dataset],
 
     folder = Path(folder)
     if not spectra and "wave_spectrum" in ds:
-        spectra = {str(s): ds[["wave_spectrum", "force_spectrum"]].sel(sea_state=s)
-                   for s in ds["sea_state"].values}
+        spectra = {str(s): ds[["wave_spectrum", "force_spectrum"]].sel(record=s)
+                   for s in ds["record"].values}
     view = _View(ds, two_wave)
-    seas = view.seas or [str(s) for s in ds["sea_state"].values]
+    seas = view.seas or [str(s) for s in ds["record"].values]
     constrained = view.constrained or view.unconstrained or str(ds["constraint"].values[0])
     rc_cases = [k for k in (view.unconstrained, view.constrained) if k is not None]
     chosen = {k: v for k, v in details.items() if k != two_wave}

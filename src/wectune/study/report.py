@@ -71,7 +71,7 @@ def _claims_html(claims: list[Claim]) -> str:
 
 
 def _paper_comparison(ds: xr.Dataset) -> str:
-    labels = [str(s) for s in ds["sea_state"].values]
+    labels = [str(s) for s in ds["record"].values]
     common = [s for s in PAPER_SEA_STATES if s in labels]
     if not common:
         return ""
@@ -79,11 +79,11 @@ def _paper_comparison(ds: xr.Dataset) -> str:
     rows = [["quantity", "source"] + common]
     for name, paper in PAPER_TABLE1.items():
         rows.append([name, "paper"] + [f"{paper[i]:.2f}" for i in idx])
-        rows.append([name, "this run"] + [f"{float(ds[name].sel(sea_state=s)):.2f}"
+        rows.append([name, "this run"] + [f"{float(ds[name].sel(record=s)):.2f}"
                                           for s in common])
     for name in ("force_omega_e", "force_omega_1"):
         rows.append([name, "paper"] + [f"{PAPER_TABLE2[name][i]:.2f}" for i in idx])
-        rows.append([name, "this run"] + [f"{float(ds[name].sel(sea_state=s)):.2f}"
+        rows.append([name, "this run"] + [f"{float(ds[name].sel(record=s)):.2f}"
                                           for s in common])
     methods = (ds["estimator_method"].values if "estimator_method" in ds.coords
                else ds["estimator"].values)
@@ -93,7 +93,7 @@ def _paper_comparison(ds: xr.Dataset) -> str:
             continue
         rows.append([f"ω̄ {est}", "paper"] + [f"{PAPER_TABLE2[key][i]:.2f}" for i in idx])
         rows.append([f"ω̄ {est}", "this run"] + [
-            f"{float(ds['omega_hat_mean'].sel(sea_state=s, estimator=est)):.2f}" for s in common])
+            f"{float(ds['omega_hat_mean'].sel(record=s, estimator=est)):.2f}" for s in common])
     return ("<h3>Beside the paper's Tables I and II</h3><p class='small'>The paper's values "
             "are for the real Belmullet records; this run's S1–S6 are the records named in "
             "the provenance below. Frequencies in rad/s, Hs in m.</p>" + _table(rows, 2))
@@ -106,7 +106,7 @@ def _performance_tables(ds: xr.Dataset) -> str:
     for ctrl in ds["controller"].values:
         for k in ds["constraint"].values:
             for m in metrics:
-                rows = [[f"{m} ({metric_units(m)})"] + [str(s) for s in ds["sea_state"].values]]
+                rows = [[f"{m} ({metric_units(m)})"] + [str(s) for s in ds["record"].values]]
                 for est in ds["estimator"].values:
                     sel = dict(controller=ctrl, constraint=k, estimator=est)
                     vals = ds[m].sel(sel).values
@@ -161,9 +161,9 @@ def render_report(ds: xr.Dataset, claims: list[Claim], figures: dict[str, str],
     head = (f"<p>wectune {_e(provenance.get('wectune_version', '?'))}, run on "
             f"{_e(provenance.get('date_utc', '?'))}; run time <b id='run-time'>{elapsed_text}"
             f"</b> (wall clock, {_e(provenance.get('jobs', '?'))} processes); "
-            f"{ds.sizes['sea_state']} sea states × {ds.sizes['estimator']} estimators × "
+            f"{ds.sizes['record']} sea states × {ds.sizes['estimator']} estimators × "
             f"{ds.sizes['controller']} controllers × {ds.sizes['constraint']} constraint cases "
-            f"= {int(np.prod([ds.sizes[d] for d in ('sea_state', 'estimator', 'controller', 'constraint')]))} "
+            f"= {int(np.prod([ds.sizes[d] for d in ('record', 'estimator', 'controller', 'constraint')]))} "
             "simulations.</p>")
     sections = [
         f"<h1>{_e(title)}</h1>", head,

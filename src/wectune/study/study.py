@@ -4,7 +4,7 @@
 
     <out>/
       report.html             self-contained report (figures embedded, claims vs this run)
-      results.nc              sea_state × estimator × controller × constraint (+ statistics)
+      results.nc              record × estimator × controller × constraint (+ statistics)
       tables/table1_sea_states.csv, table2_frequencies.csv, metrics.csv
       figures/fig01_wave_spectra.png ... fig10_cumulative_energy.png
       provenance.json         version, database hash, record hashes, configuration, date
@@ -26,10 +26,13 @@ from pathlib import Path
 
 from wectune.errors import ConfigError, DataError
 from wectune.io import write_text_atomic
+from wectune.pipeline.executors import Job, LocalExecutor, Progress
+from wectune.pipeline.outcome import RecordOutcome
+from wectune.pipeline.record import default_label
+from wectune.pipeline.schema import make_unique
+from wectune.pipeline.tasks import RecordTask, ResultCache
 from wectune.study import outputs as run_folders
-from wectune.study.config import SHIPPED_DATABASE, StudyConfig, config_to_json
-from wectune.study.runner import (RecordTask, TaskOutcome, default_label, make_pool,
-                                  run_records, stop_pool)
+from wectune.study.config import StudyConfig, config_to_json
 
 
 @dataclass
@@ -92,7 +95,14 @@ def _file_blocks(path: Path, block_length_s: float) -> list[str]:
 
 def resolve_records(cfg: StudyConfig) -> list[str]:
     """Every record spec of the study, in order (specs first, then paths)."""
+    from wectune.waves.specs import parse_file_options
+
     specs = list(cfg.records.specs)
+    for spec in specs:
+        if not spec.startswith(("builtin:", "regular:")):
+            path, _ = parse_file_options(spec)  # a bad option fails before any work starts
+            if not Path(path).is_file():
+                raise ConfigError(f"records: {spec}: no such file {path}")
     for path in cfg.records.paths:
         specs.extend(_expand_path(path, cfg.records.pattern, cfg.records.block_length_s))
     if cfg.records.max_records is not None:
@@ -100,19 +110,6 @@ def resolve_records(cfg: StudyConfig) -> list[str]:
     if not specs:
         raise ConfigError(f"{cfg.source}: the study has no records")
     return specs
-
-
-def make_unique(labels: list[str]) -> list[str]:
-    """The labels in order, repeats made unique by a numeric suffix (``S1``, ``S1~2``, ...)."""
-    out, seen = [], {}
-    for label in labels:
-        if label in seen:
-            seen[label] += 1
-            label = f"{label}~{seen[label]}"
-        else:
-            seen[label] = 1
-        out.append(label)
-    return out
 
 
 def unique_labels(specs: list[str]) -> list[str]:
@@ -134,35 +131,61 @@ def _detail_labels(cfg: StudyConfig, labels: list[str]) -> set[str]:
 # provenance
 
 
-def _provenance(cfg: StudyConfig, db, rss, outcomes: list[TaskOutcome], jobs: int,
-                elapsed_s: float, started: str) -> dict:
-    import numpy
-    import xarray
+def _git_commit() -> str | None:
+    """The git commit of wectune's source tree, when it is a checkout (else None)."""
+    import subprocess
+
+    import wectune
+
+    root = Path(wectune.__file__).resolve().parent
+    try:
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=5, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def _provenance(cfg: StudyConfig, ctx, jobs: list[Job], outcomes: dict, n_jobs: int,
+                elapsed_s: float, started: str, configuration_key: str) -> dict:
+    import importlib.metadata as md
 
     from wectune import __version__
+    from wectune.pipeline.identity import code_hash
 
     records = []
-    for o in outcomes:
-        if o.result is None:
+    for job in jobs:
+        o = outcomes.get(id(job))
+        if o is None or not o.ok:
             continue
-        a = o.result.dataset.attrs
-        records.append({"label": o.task.label, "spec": o.task.spec, "source": a.get("source"),
-                        "sha256": a.get("record_hash"), "duration_s": a.get("duration_s"),
-                        "fs_hz": a.get("fs_hz"), "cached": o.cached})
+        records.append({"label": job.task.label, "spec": job.task.spec,
+                        "source": o.info.get("record_source"), "sha256": o.key,
+                        "duration_s": o.info.get("record_duration_s"),
+                        "fs_hz": o.info.get("record_fs_hz"), "cached": o.cached})
+    packages = {}
+    for name in ("numpy", "scipy", "xarray", "numba", "netCDF4", "emd", "matplotlib"):
+        try:
+            packages[name] = md.version(name)
+        except md.PackageNotFoundError:
+            pass
     return {
         "study_name": cfg.name,
         "wectune_version": __version__,
+        "git_commit": _git_commit(),
+        "code_sha256": code_hash(),
         "date_utc": started,
         "elapsed_s": elapsed_s,
-        "jobs": jobs,
+        "jobs": n_jobs,
         "configuration_source": cfg.source,
         "configuration_sha256": cfg.content_hash(),
+        "result_configuration_key": configuration_key,
         "configuration": json.loads(config_to_json(cfg)),
         "database": cfg.database,
-        "database_sha256": db.content_hash(),
-        "radiation_state_space": {"order": int(rss.order), "fit_error": float(rss.fit_error)},
+        "database_sha256": ctx.database_hash,
+        "radiation_state_space": {"order": int(ctx.rss.order),
+                                  "fit_error": float(ctx.rss.fit_error)},
         "records": records,
-        "python_packages": {"numpy": numpy.__version__, "xarray": xarray.__version__},
+        "python_packages": packages,
     }
 
 
@@ -173,10 +196,13 @@ def _results_attrs(prov: dict) -> dict:
         "date_utc": prov["date_utc"],
         "database_sha256": prov["database_sha256"],
         "configuration_sha256": prov["configuration_sha256"],
+        "code_sha256": prov["code_sha256"],
+        "git_commit": prov["git_commit"] or "",
         "configuration": json.dumps(prov["configuration"], sort_keys=True),
         "record_hashes": json.dumps({r["label"]: r["sha256"] for r in prov["records"]}),
-        "conventions": "absorbed energy = integral of -f_damping * velocity dt; CWR = P/(2 r "
-                       "P_wave); p2a = max|p|/P; reactive_ratio = net reactive / absorbed",
+        "conventions": "absorbed energy = integral of -f_damping * velocity dt; CWR = P/(w "
+                       "P_wave) with w the body's characteristic width (2 r); p2a = max|p|/P; "
+                       "reactive_ratio = net reactive / absorbed",
     }
 
 
@@ -219,7 +245,7 @@ def run_study(cfg: StudyConfig, out: str | os.PathLike, *, jobs: int | None = No
     ConfigError, DataError
         Bad configuration, no usable record, unreadable database.
     """
-    from wectune.hydro import load_database, radiation_state_space
+    from wectune.pipeline.identity import configuration_key
 
     start = time.perf_counter()
     started = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
@@ -229,25 +255,36 @@ def run_study(cfg: StudyConfig, out: str | os.PathLike, *, jobs: int | None = No
     specs = resolve_records(cfg)
     labels = unique_labels(specs)
     detail = _detail_labels(cfg, labels)
-    tasks = [RecordTask(spec=s, label=l, detail=l in detail) for s, l in zip(specs, labels)]
-    db = load_database(None if cfg.database == SHIPPED_DATABASE else cfg.database)
-    rss = radiation_state_space(db, rel_tol=cfg.radiation_rel_tol)
+    # Loaded here, before the workers fork, so that they inherit it.
+    ctx_spec = cfg.context_spec
+    ctx = ctx_spec.load()
+    cases = cfg.cases
+    ckey = configuration_key(cases, ctx)
+    work = [Job(RecordTask(spec=s, label=l, detail=l in detail), cases, ctx_spec, ckey)
+            for s, l in zip(specs, labels)]
 
     import wectune.study.figures  # noqa: F401  (imported before the workers fork)
 
     run = run_folders.plan_run_folder(out, overwrite=overwrite)
-    pool = None
+    executor = LocalExecutor(min(jobs, max(len(work), 1)),
+                             cache=ResultCache() if use_cache else None)
     try:
-        if jobs > 1:
-            pool = make_pool(jobs, cfg, db, rss, use_cache=use_cache)
-        outcomes = _run_with_progress(tasks, cfg, db, rss, jobs, use_cache, progress, pool)
-        result = _write_outputs(cfg, db, rss, outcomes, run.staging, jobs, start, started,
-                                config_text, pool)
-        stop_pool(pool)
-        pool = None
+        executor.start()
+        outcomes: dict[int, RecordOutcome] = {}
+        n_cases = len(cases.estimators) * len(cases.controllers) * len(cases.constraints)
+        with Progress(progress, len(work),
+                      f"study ({n_cases} cases per record, {jobs} processes)") as bar:
+            def done(job: Job, outcome: RecordOutcome) -> None:
+                outcomes[id(job)] = outcome
+                bar.advance(not outcome.ok)
+
+            executor.run(work, done)
+        result = _write_outputs(cfg, ctx, work, outcomes, run.staging, jobs, start, started,
+                                config_text, ckey, executor)
+        executor.stop()
         final = run_folders.commit_run_folder(run)
     except BaseException:
-        stop_pool(pool, abort=True)
+        executor.stop(abort=True)
         run_folders.abandon_run_folder(run)
         raise
     result.paths = {k: _rebase(v, run.staging, final) for k, v in result.paths.items()}
@@ -262,40 +299,21 @@ def _rebase(value, old: Path, new: Path):
     return str(new / Path(value).relative_to(old))
 
 
-def _run_with_progress(tasks, cfg, db, rss, jobs, use_cache, show, pool) -> list[TaskOutcome]:
-    from rich.console import Console
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                               TimeElapsedColumn)
-
-    console = Console(stderr=True)
-    n_comb = len(cfg.estimators) * len(cfg.controllers) * len(cfg.constraints)
-    columns = (TextColumn("[bold]study[/] {task.description}"), BarColumn(),
-               MofNCompleteColumn(), TextColumn("records"), TimeElapsedColumn())
-    with Progress(*columns, console=console, disable=not show, transient=False) as bar:
-        task_id = bar.add_task(f"({n_comb} combinations per record, {jobs} processes)",
-                               total=len(tasks))
-
-        def done(outcome: TaskOutcome) -> None:
-            bar.advance(task_id)
-
-        return run_records(tasks, cfg, db, rss, jobs=jobs, use_cache=use_cache, on_done=done,
-                           pool=pool)
-
-
-def _write_outputs(cfg, db, rss, outcomes, folder: Path, jobs, start, started,
-                   config_text, pool=None) -> StudyOutput:
+def _write_outputs(cfg, ctx, work: list[Job], outcomes: dict, folder: Path, jobs, start,
+                   started, config_text, ckey, executor=None) -> StudyOutput:
     from wectune.study.claims import evaluate_claims
     from wectune.study.figures import make_figures
     from wectune.study.report import write_report
-    from wectune.study.results import (check_results, combine_records, summary, write_results,
+    from wectune.study.results import (check_results, stack_records, summary, write_results,
                                        write_tables)
 
-    ok = [o for o in outcomes if o.result is not None]
-    skipped = [{"record": o.task.spec, "reason": o.error} for o in outcomes if o.result is None]
+    ordered = [(job, outcomes[id(job)]) for job in work]
+    ok = [(job, o) for job, o in ordered if o.ok]
+    skipped = [{"record": job.task.spec, "reason": o.reason} for job, o in ordered if not o.ok]
     if not ok:
         reasons = "; ".join(f"{s['record']}: {s['reason']}" for s in skipped[:3])
         raise DataError(f"no record of the study could be run ({reasons})")
-    ds = combine_records([o.result.dataset for o in ok], [o.task.label for o in ok])
+    ds = stack_records([o.to_dataset() for _, o in ok], [job.task.label for job, _ in ok])
     problems = check_results(ds)
     if problems:  # a finite-or-flagged metric is the contract of results.nc
         raise RuntimeError("inconsistent study results: " + "; ".join(problems))
@@ -303,16 +321,16 @@ def _write_outputs(cfg, db, rss, outcomes, folder: Path, jobs, start, started,
     paths: dict = {}
     figures: dict = {}
     if cfg.outputs.figures:
-        details = {o.task.label: o.result.detail for o in ok if o.result.detail is not None}
+        details = {job.task.label: o.detail for job, o in ok if o.detail is not None}
         figures = make_figures(ds, {}, details, folder / "figures",
                                two_wave=cfg.outputs.two_wave,
-                               window_s=cfg.outputs.timeseries_window_s, executor=pool)
+                               window_s=cfg.outputs.timeseries_window_s, executor=executor)
         paths["figures"] = figures
     if cfg.outputs.tables:
         paths["tables"] = write_tables(ds, folder / "tables")
     summ = summary(ds)
     elapsed = time.perf_counter() - start
-    prov = _provenance(cfg, db, rss, outcomes, jobs, elapsed, started)
+    prov = _provenance(cfg, ctx, work, outcomes, jobs, elapsed, started, ckey)
     prov["skipped_records"] = skipped
     ds.attrs.update(_results_attrs(prov))
     write_results(ds, folder / "results.nc")

@@ -1,9 +1,8 @@
 """The study's report, tables and figures from a sweep store.
 
-A sweep group holds the same per-record variables as a study's ``results.nc``, along
-``record`` instead of ``sea_state``. :func:`sweep_as_study_dataset` turns one group into the
-study's layout; :func:`write_sweep_report` then calls the study's own claims, tables, figures
-and report code on it (nothing of the report is reimplemented here).
+A sweep group read with :meth:`SweepGroup.to_dataset` has the layout of a study's
+``results.nc`` (:mod:`wectune.pipeline.schema`), so :func:`write_sweep_report` calls the
+study's own claims, tables, figures and report code on it.
 """
 from __future__ import annotations
 
@@ -15,17 +14,13 @@ import numpy as np
 import xarray as xr
 
 from wectune.errors import DataError
-from wectune.study.study import make_unique
 from wectune.study.sweep import current_failures
 from wectune.study.sweep_store import SweepStore
 
 
-def sweep_as_study_dataset(ds: xr.Dataset, max_records: int | None = None) -> xr.Dataset:
-    """A sweep group's dataset (``record``) in the study's layout (``sea_state``).
-
-    Records that failed are left out; records are ordered by start time, then source, so the
-    tables read in time order whatever order the cluster finished them in.
-    """
+def records_in_time_order(ds: xr.Dataset, max_records: int | None = None) -> xr.Dataset:
+    """The successful records of a sweep group, by start time then source (the tables then
+    read in time order whatever order the cluster finished them in)."""
     ok = np.flatnonzero(ds["record_status"].values == "ok")
     if ok.size == 0:
         raise DataError("the sweep group holds no successful record: nothing to report")
@@ -34,13 +29,7 @@ def sweep_as_study_dataset(ds: xr.Dataset, max_records: int | None = None) -> xr
                         ds["record_start_time"].values.astype(str)))
     if max_records is not None:
         order = order[:max_records]
-    ds = ds.isel(record=order)
-    labels = make_unique([str(v) for v in ds["record_label"].values])
-    out = ds.rename({"record": "sea_state"}).assign_coords(sea_state=labels)
-    out["record_hash"] = out["record_key"]
-    out["source"] = out["record_source"]
-    return out.drop_vars([v for v in out.data_vars if str(v).startswith("record_")
-                          and v != "record_hash"])
+    return ds.isel(record=order)
 
 
 def write_sweep_report(store_path: str | os.PathLike, out: str | os.PathLike, *,
@@ -75,7 +64,7 @@ def write_sweep_report(store_path: str | os.PathLike, out: str | os.PathLike, *,
     failed, _ = current_failures(raw)
     skipped = [{"record": str(raw["record_source"].values[i]),
                 "reason": str(raw["record_reason"].values[i])} for i in failed]
-    ds = sweep_as_study_dataset(raw, max_records)
+    ds = records_in_time_order(raw, max_records)
     config = json.loads(grp.meta["config"])
     two_wave = config.get("outputs", {}).get("two_wave", "two-wave")
     window = tuple(config.get("outputs", {}).get("timeseries_window_s", (600.0, 120.0)))
@@ -93,7 +82,7 @@ def write_sweep_report(store_path: str | os.PathLike, out: str | os.PathLike, *,
         "database_sha256": grp.meta.get("database_hash"),
         "parameters": json.loads(grp.meta.get("parameters", "{}")),
         "configuration": config,
-        "records_done": int(ds.sizes["sea_state"]),
+        "records_done": int(ds.sizes["record"]),
         "records_failed": len(skipped),
     }
     report = write_report(out / "report.html", ds, claims, figures, provenance, skipped)

@@ -26,9 +26,7 @@ from __future__ import annotations
 import json
 import logging
 import os
-import pickle
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +35,8 @@ import xarray as xr
 import zarr
 
 from wectune.errors import ConfigError, DataError
+from wectune.pipeline.outcome import RecordOutcome
+from wectune.pipeline.schema import RECORD_VARS, make_unique
 
 log = logging.getLogger(__name__)
 
@@ -49,97 +49,17 @@ warnings.filterwarnings("ignore", message=r"Object at .*\.partial is not recogni
                         r"component of a Zarr hierarchy", category=UserWarning)
 
 #: Version of the store layout written here.
-STORE_FORMAT = 1
+STORE_FORMAT = 2
 #: Records per chunk along ``record`` (about 32 kB per float metric of 16 combinations).
 RECORD_CHUNK = 256
-#: Per-record bookkeeping variables (strings) present in every group.
-RECORD_TEXT_VARS = ("record_key", "record_stamp", "record_status", "record_reason",
-                    "record_source",
-                    "record_label", "record_station", "record_start_time", "record_quality")
-#: Per-record bookkeeping variables (numbers) present in every group.
-RECORD_NUMBER_VARS = {"record_fs_hz": "Hz", "record_n_samples": "1", "record_duration_s": "s",
-                      "record_mean_after_s": "s"}
+#: Per-record identity variables (strings) present in every group: the schema's
+#: (:data:`wectune.pipeline.schema.RECORD_VARS`) and the source stamp a re-run skips by.
+RECORD_TEXT_VARS = tuple(n for n, (u, _) in RECORD_VARS.items() if not u) + ("record_stamp",)
+#: Per-record identity variables (numbers) present in every group.
+RECORD_NUMBER_VARS = {n: u for n, (u, _) in RECORD_VARS.items() if u}
 RESERVED_VARS = frozenset(RECORD_TEXT_VARS) | frozenset(RECORD_NUMBER_VARS)
 #: Attribute marking an array as a coordinate stored once (not along ``record``).
 STATIC_ATTR = "wectune_static_coordinate"
-
-
-@dataclass
-class RecordOutcome:
-    """Plain-data result of one record (what a worker sends back to the writer).
-
-    Attributes
-    ----------
-    key : str
-        Record content hash (or, for a file that could not be read, a hash of its bytes).
-    status : str
-        ``"ok"`` or ``"failed"``.
-    reason : str
-        ``"<ExceptionType>: message"`` for a failed record, else ``""``.
-    stamp : str
-        Identity of the source as the client saw it (spec, file size and modification
-        time): lets a re-run skip a record without reading it.
-    info : dict
-        Provenance: source, station, start_time, fs_hz, n_samples, duration_s, quality (list),
-        label, mean_after_s.
-    variables : dict
-        name -> (dims, values, attrs) of the record's data variables (empty when failed).
-    static : dict
-        name -> (dims, values, attrs) of its coordinates (``estimator`` labels, ``fmax_N`` of
-        each constraint, the spectra's ``omega`` grid ...): the same for every record of a
-        configuration, stored once and checked.
-    """
-
-    key: str
-    status: str
-    reason: str = ""
-    stamp: str = ""
-    info: dict = field(default_factory=dict)
-    variables: dict = field(default_factory=dict)
-    static: dict = field(default_factory=dict)
-
-    @classmethod
-    def from_dataset(cls, key: str, dataset: xr.Dataset, info: dict) -> "RecordOutcome":
-        """Take the variables and coordinates of a per-record dataset (no ``record`` dim)."""
-        if "record" in dataset.dims:
-            raise DataError("a per-record result must not have a 'record' dimension")
-        # Variables, not DataArrays: building a DataArray per name (with its coordinates)
-        # costs more than the copy of its values.
-        all_vars = dataset.variables
-        variables = {}
-        for name in dataset.data_vars:
-            if name in RESERVED_VARS:
-                raise DataError(f"per-record result variable {name!r}: the name is reserved "
-                                "for the sweep store's bookkeeping")
-            var = all_vars[name]
-            variables[str(name)] = (tuple(var.dims), np.asarray(var.values), _units(var))
-        static = {str(name): (tuple(all_vars[name].dims), np.asarray(all_vars[name].values),
-                              _units(all_vars[name]))
-                  for name in dataset.coords}
-        return cls(key=key, status="ok", info=info, variables=variables, static=static)
-
-    def __reduce__(self):
-        # An outcome travels from worker to client as one in-band pickle. dask would send
-        # each of its ~40 small arrays as a frame of its own (pickle protocol 5
-        # out-of-band buffers), which costs more than copying 18 kB: measured 0.41 → 0.14 ms
-        # to serialise and 0.12 → 0.08 ms to deserialise, 49 → 3 frames per message.
-        return (_outcome_from_bytes, (pickle.dumps(self.__dict__, protocol=4),))
-
-    @classmethod
-    def failure(cls, key: str, exc: BaseException, info: dict,
-                stamp: str = "") -> "RecordOutcome":
-        return cls(key=key, status="failed", reason=f"{type(exc).__name__}: {exc}", info=info,
-                   stamp=stamp)
-
-
-def _outcome_from_bytes(blob: bytes) -> "RecordOutcome":
-    outcome = RecordOutcome.__new__(RecordOutcome)
-    outcome.__dict__.update(pickle.loads(blob))
-    return outcome
-
-
-def _units(var) -> dict:
-    return {k: v for k, v in var.attrs.items() if k in ("units", "long_name")}
 
 
 def _store_kind(dtype: np.dtype) -> tuple[Any, Any]:
@@ -302,8 +222,7 @@ class SweepGroup:
         if name in RECORD_TEXT_VARS:
             return np.array([_text_field(name, o) for o in outcomes], dtype=object)
         if name in RECORD_NUMBER_VARS:
-            field_name = name.removeprefix("record_")
-            return np.array([float(o.info.get(field_name, np.nan)) for o in outcomes])
+            return np.array([float(o.info.get(name, np.nan)) for o in outcomes])
         fill = arr.fill_value
         block = np.empty((len(outcomes),) + arr.shape[1:],
                          dtype=object if _is_text(arr.dtype) else arr.dtype)
@@ -332,7 +251,9 @@ class SweepGroup:
 
     # -- reading as xarray -----------------------------------------------------------------
     def to_dataset(self, store_path: str | os.PathLike, *, only_ok: bool = False) -> xr.Dataset:
-        """The committed records as an xarray Dataset with dimension ``record``."""
+        """The committed records in the layout of ``results.nc`` (:mod:`wectune.pipeline.schema`):
+        dimension ``record`` whose coordinate is the records' labels (made unique in slot
+        order), plus ``record_stamp``."""
         ds = xr.open_zarr(store_path, group=self._g.path, consolidated=False, chunks=None,
                           zarr_format=3)
         ds = ds.isel(record=slice(0, self.n_committed))
@@ -343,7 +264,7 @@ class SweepGroup:
         ds = ds.set_coords([n for n in static if n not in ds.dims])
         for name in static:
             ds[name].attrs.pop(STATIC_ATTR, None)
-        ds = ds.assign_coords(record=ds["record_key"].values)
+        ds = ds.assign_coords(record=make_unique([str(v) for v in ds["record_label"].values]))
         ds.attrs = {k: v for k, v in ds.attrs.items() if k != "wectune_sweep"}
         ds.attrs.update({k: (json.dumps(v) if isinstance(v, (dict, list)) else v)
                          for k, v in self.meta.items()})
@@ -372,9 +293,7 @@ def _text_field(name: str, o: RecordOutcome) -> str:
         return o.status
     if name == "record_reason":
         return o.reason
-    if name == "record_quality":
-        return json.dumps(o.info.get("quality", []), sort_keys=True)
-    value = o.info.get(name.removeprefix("record_"))
+    value = o.info.get(name)
     return "" if value is None else str(value)
 
 

@@ -5,6 +5,9 @@
 * ``path`` or ``path#key=value,...`` — a file; keys: ``block`` (index of a block of
   ``block_s`` seconds, default 1800), ``block_s``, ``fs`` (Hz, for files without a time
   column), ``units`` (m, cm, mm), ``column`` (name or 0-based index of the elevation column).
+
+Every command that takes a record takes every one of these forms; :func:`parse_file_options`
+is the one place their options are checked.
 """
 from __future__ import annotations
 
@@ -52,12 +55,75 @@ def _regular(spec: str) -> SeaRecord:
         raise ConfigError(f"record {spec!r}: {exc}") from None
 
 
+#: Options of a file spec: name -> what its value must be.
+FILE_OPTIONS = {
+    "block": "a whole number >= 0 (index of a block of block_s seconds)",
+    "block_s": "a positive number of seconds",
+    "fs": "a positive sampling rate in Hz",
+    "units": "m, cm or mm",
+    "column": "a column name or 0-based index",
+}
+_UNITS = ("m", "cm", "mm")
+
+
 def split_spec(spec: str) -> tuple[str, dict[str, str]]:
     """Split ``path#k=v,...`` into the path and its options (no ``#``: no options)."""
     path, sep, frag = spec.rpartition("#")
     if not sep:
         return spec, {}
     return path, _parse_options(frag, spec)
+
+
+def parse_file_options(spec: str) -> tuple[str, dict]:
+    """The path and the checked, typed options of a file spec.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the spec, the option and the accepted ones: an unknown option, a
+        malformed item, or a value of the wrong kind.
+    """
+    path, raw = split_spec(spec)
+    out: dict = {}
+    for key, value in raw.items():
+        if key not in FILE_OPTIONS:
+            raise ConfigError(f"record {spec!r}: unknown option {key!r} (accepted: "
+                              f"{', '.join(FILE_OPTIONS)})")
+        bad = ConfigError(f"record {spec!r}: {key}={value!r}: must be {FILE_OPTIONS[key]}")
+        if key == "block":
+            try:
+                number = int(value)
+            except ValueError:
+                raise bad from None
+            if number < 0:
+                raise bad
+            out[key] = number
+        elif key in ("block_s", "fs"):
+            try:
+                number = float(value)
+            except ValueError:
+                raise bad from None
+            if not (number > 0 and number != float("inf")):
+                raise bad
+            out[key] = number
+        elif key == "units":
+            if value.lower() not in _UNITS:
+                raise bad
+            out[key] = value.lower()
+        else:
+            out[key] = value
+    if "block_s" in out and "block" not in out:
+        raise ConfigError(f"record {spec!r}: block_s given without block=N")
+    return path, out
+
+
+def is_record_spec(text: str) -> bool:
+    """True for a builtin, a regular wave, or a file with ``#options`` (not a folder or glob)."""
+    text = str(text).strip()
+    if text.startswith(("builtin:", "regular:")):
+        return True
+    path, sep, _ = text.rpartition("#")
+    return bool(sep) and bool(path)
 
 
 def load_record(spec) -> SeaRecord:
@@ -79,5 +145,5 @@ def load_record(spec) -> SeaRecord:
         return _regular(spec)
     from wectune.waves.readers import load_file
 
-    path, options = split_spec(spec)
+    path, options = parse_file_options(spec)
     return load_file(path, **options)

@@ -2,7 +2,11 @@
 
 Spectrum estimate (defaults, all configurable through :class:`WelchSettings`):
 
-* ``scipy.signal.welch``, Hann window, 50 % overlap, constant detrend, density scaling;
+* Welch's method as ``scipy.signal.welch`` computes it (Hann window, 50 % overlap, constant
+  detrend, density scaling, mean of the segments), written out here with numpy for the Hann
+  window so that a command that needs a spectrum does not import ``scipy.signal`` (its
+  import costs more than the whole statistics, benchmarks/README.md); any other window goes
+  through ``scipy.signal.welch`` itself, and the tests hold the two to 1e-12;
 * segment length: the power of two nearest to ``segment_s`` = 400 s of samples (512 samples
   at 1.28 Hz, Δω = 2π·fs/512 = 0.0157 rad/s; 1024 at 2.5 Hz), never longer than the record;
 * converted to angular frequency: S(ω) = S(f)/(2π) in m²·s/rad on ω = 2πf;
@@ -27,7 +31,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import scipy.signal
 import xarray as xr
 
 from wectune.constants import GRAVITY_M_S2, RHO_SEAWATER_KG_M3
@@ -106,9 +109,14 @@ def welch_spectrum(x: np.ndarray, fs_hz: float, settings: WelchSettings = DEFAUL
         raise ParameterError(f"Welch overlap must be in [0, 1), got {settings.overlap}")
     nperseg = settings.segment_length(fs_hz, x.size)
     noverlap = int(round(settings.overlap * nperseg))
-    f_hz, s_f = scipy.signal.welch(x, fs=fs_hz, window=settings.window, nperseg=nperseg,
-                                   noverlap=noverlap, detrend="constant",
-                                   scaling="density", return_onesided=True)
+    if settings.window == "hann":
+        f_hz, s_f = welch_hann(x, fs_hz, nperseg, noverlap)
+    else:
+        import scipy.signal
+
+        f_hz, s_f = scipy.signal.welch(x, fs=fs_hz, window=settings.window, nperseg=nperseg,
+                                       noverlap=noverlap, detrend="constant",
+                                       scaling="density", return_onesided=True)
     omega = 2.0 * np.pi * f_hz
     density = s_f / (2.0 * np.pi)
     if settings.preserve_variance:
@@ -116,6 +124,36 @@ def welch_spectrum(x: np.ndarray, fs_hz: float, settings: WelchSettings = DEFAUL
         if total > 0.0:
             density = density * (float(np.var(x)) / total)
     return omega, density
+
+
+def welch_hann(x: np.ndarray, fs_hz: float, nperseg: int, noverlap: int
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """``scipy.signal.welch(x, fs, "hann", nperseg, noverlap, detrend="constant",
+    scaling="density")``: one-sided density on Hz, the mean over whole segments.
+
+    Returns
+    -------
+    f_hz : numpy.ndarray
+        0 … fs/2, Hz.
+    density : numpy.ndarray
+        u²/Hz.
+    """
+    step = nperseg - noverlap
+    n_seg = (x.size - noverlap) // step
+    if n_seg < 1:
+        raise ParameterError(f"Welch: {x.size} samples are fewer than one segment of {nperseg}")
+    # the periodic Hann window (scipy's get_window default for spectral analysis)
+    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
+    idx = np.arange(nperseg)[None, :] + step * np.arange(n_seg)[:, None]
+    segments = x[idx]
+    segments = segments - segments.mean(axis=1, keepdims=True)
+    spec = np.fft.rfft(segments * window, n=nperseg, axis=1)
+    power = (spec.real ** 2 + spec.imag ** 2) / (fs_hz * np.sum(window * window))
+    if nperseg % 2:
+        power[:, 1:] *= 2.0
+    else:
+        power[:, 1:-1] *= 2.0  # the Nyquist bin is not doubled
+    return np.fft.rfftfreq(nperseg, 1.0 / fs_hz), power.mean(axis=0)
 
 
 def _band_mask(omega: np.ndarray, settings: WelchSettings) -> np.ndarray:

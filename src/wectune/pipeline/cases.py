@@ -1,0 +1,339 @@
+"""The vocabulary of a case: which estimator, which PTO law, which force limit.
+
+A *case* is one combination estimator × controller × constraint run on a record. Its three
+parts are defined here once, and parsed here once, whether they come from the command line
+(``--estimator fll --param gamma=0.2``, ``--estimator const:we``, ``--fmax 5e5``), from a study
+configuration (``[[estimators]]`` tables) or from a sweep's parameter grid.
+
+Estimator spec
+    ``method`` is a tracking estimator of :mod:`wectune.estimators` (``ekf``, ``fll``,
+    ``hht``) or ``constant``: the PTO tuned to one frequency of the record for the whole run,
+    either a statistic of the record (``at``, one of :data:`CONSTANT_TARGETS`) or a fixed
+    ``value_rad_s``. On the command line a constant tuning is written ``const:<target>`` with
+    the target's name or its short form (``wp``, ``we``, ``w1``), or ``const:<rad/s>``.
+Controller
+    ``passive`` or ``reactive`` (:data:`wectune.control.CONTROLLERS`).
+Constraint
+    The saturation ``fmax_N`` of the PTO force (passive control) or of each of its terms
+    (reactive control), N; ``None`` for none.
+
+Names are case-insensitive on input and stored in lower case.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any, Iterable
+
+from wectune.constants import DEFAULT_DT_S, DEFAULT_FMAX_N
+from wectune.control.pto import CONTROLLERS
+from wectune.errors import ParameterError
+from wectune.estimators import ESTIMATOR_NAMES
+
+#: The tuning that keeps one frequency of the record for the whole run.
+CONSTANT_METHOD = "constant"
+#: Every value ``method`` may take.
+ESTIMATION_METHODS = ESTIMATOR_NAMES + (CONSTANT_METHOD,)
+#: Frequencies of a record a constant tuning can use (statistics of the record, rad/s).
+CONSTANT_TARGETS = ("omega_p", "omega_e", "omega_1", "force_omega_e", "force_omega_1")
+#: Short names of constant targets on the command line (``const:we``).
+CONSTANT_ALIASES = {"wp": "omega_p", "we": "omega_e", "w1": "omega_1",
+                    "wefe": "force_omega_e", "w1fe": "force_omega_1"}
+#: Default estimates left out of the mean estimated frequency, s (the study's and the CLI's).
+DEFAULT_MEAN_AFTER_S = 60.0
+
+
+@dataclass(frozen=True)
+class EstimatorSpec:
+    """One estimator of a case.
+
+    Attributes
+    ----------
+    name : str
+        Label on the ``estimator`` coordinate (e.g. ``"EKF"``).
+    method : str
+        One of :data:`ESTIMATION_METHODS`.
+    params : dict
+        Keyword parameters of :func:`wectune.estimators.make_estimator` (empty: its
+        defaults). None for a constant tuning.
+    at : str or None
+        For ``constant``: the record statistic tuned at (:data:`CONSTANT_TARGETS`), unless
+        ``value_rad_s`` is given.
+    value_rad_s : float or None
+        For ``constant``: a fixed frequency, rad/s.
+    """
+
+    name: str
+    method: str
+    params: dict = field(default_factory=dict)
+    at: str | None = None
+    value_rad_s: float | None = None
+
+    @property
+    def is_constant(self) -> bool:
+        """True for a constant tuning (no estimator runs)."""
+        return self.method == CONSTANT_METHOD
+
+    @property
+    def label(self) -> str:
+        """The spec written as on the command line (``fll``, ``const:omega_e``, ``const:0.6``)."""
+        if self.is_constant:
+            return f"const:{self.at}" if self.at is not None else f"const:{self.value_rad_s:g}"
+        return self.method
+
+
+@dataclass(frozen=True)
+class ConstraintSpec:
+    """One force limit of a case: ``fmax_N`` None means unconstrained (N)."""
+
+    name: str
+    fmax_N: float | None
+
+
+class CaseError(ParameterError):
+    """A bad part of a case, naming the entry and the field (``estimators[2].at``).
+
+    Attributes
+    ----------
+    key : str
+        Where the problem is: ``where.field``, or ``where`` alone for a command-line option.
+    problem : str
+        What is wrong.
+    """
+
+    def __init__(self, where: str, field: str | None, problem: str) -> None:
+        self.key = where if (not field or where.startswith("-")) else f"{where}.{field}"
+        self.problem = problem
+        super().__init__(f"{self.key}: {problem}")
+
+
+def estimator_spec(method: str, *, name: str | None = None, params: dict | None = None,
+                   at: str | None = None, value_rad_s: float | None = None,
+                   where: str = "estimator") -> EstimatorSpec:
+    """A validated :class:`EstimatorSpec`.
+
+    Parameters
+    ----------
+    method : str
+        One of :data:`ESTIMATION_METHODS` (any case).
+    name : str, optional
+        Its label (default: the method, upper case, or ``const-<target>``).
+    params : dict, optional
+        Estimator parameters; each is checked by building the estimator once.
+    at, value_rad_s
+        For a constant tuning: exactly one of them.
+    where : str
+        How the caller names this entry in errors (``--estimator``, ``estimators[2]``).
+
+    Raises
+    ------
+    CaseError
+        Naming the entry, the field and what is wrong.
+    """
+    key = str(method).strip().lower()
+    params = dict(params or {})
+    if key not in ESTIMATION_METHODS:
+        raise CaseError(where, "method", f"must be one of {', '.join(ESTIMATION_METHODS)}, "
+                                         f"got {method!r}")
+    if key == CONSTANT_METHOD:
+        if params:
+            raise CaseError(where, "params", "a constant tuning takes no estimator parameters "
+                                             f"(got {', '.join(sorted(params))})")
+        if (at is None) == (value_rad_s is None):
+            raise CaseError(where, "at", "a constant tuning needs exactly one of 'at' "
+                                         f"({', '.join(CONSTANT_TARGETS)}) or 'value_rad_s'")
+        if at is not None:
+            target = CONSTANT_ALIASES.get(str(at).strip().lower(), str(at).strip().lower())
+            if target not in CONSTANT_TARGETS:
+                raise CaseError(where, "at", f"must be one of {', '.join(CONSTANT_TARGETS)} "
+                                             f"(or {', '.join(CONSTANT_ALIASES)}), got {at!r}")
+            at = target
+        if value_rad_s is not None:
+            value_rad_s = float(value_rad_s)
+            if not (math.isfinite(value_rad_s) and value_rad_s > 0):
+                raise CaseError(where, "value_rad_s", "must be a positive frequency in rad/s, "
+                                                      f"got {value_rad_s!r}")
+        default_name = f"const-{at}" if at is not None else f"const-{value_rad_s:g}"
+        return EstimatorSpec(name or default_name, key, {}, at, value_rad_s)
+    if at is not None or value_rad_s is not None:
+        raise CaseError(where, "at" if at is not None else "value_rad_s",
+                        f"only a 'constant' tuning takes this key, not {key!r}")
+    check_estimator_params(key, params, where)
+    return EstimatorSpec(name or key.upper(), key, params)
+
+
+def check_estimator_params(method: str, params: dict, where: str) -> None:
+    """Build the estimator once, so a bad parameter fails before any record is read."""
+    from wectune.estimators import make_estimator
+
+    try:
+        make_estimator(method, **params)
+    except (ParameterError, TypeError, ValueError) as exc:
+        raise CaseError(where, "params", str(exc)) from None
+
+
+def parse_estimator(text: str, params: dict | None = None, *,
+                    where: str = "--estimator") -> EstimatorSpec:
+    """An estimator spec from its command-line form.
+
+    ``ekf``, ``fll``, ``hht`` (any case), with ``params``; ``const:<target>`` with a target of
+    :data:`CONSTANT_TARGETS` or its short name (``wp``, ``we``, ``w1``), or ``const:<rad/s>``.
+
+    Raises
+    ------
+    ParameterError
+        Unknown method or target, parameters given to a constant tuning, a bad parameter.
+    """
+    raw = str(text).strip()
+    low = raw.lower()
+    for prefix in ("const:", "constant:"):
+        if low.startswith(prefix):
+            target = raw[len(prefix):].strip()
+            if not target:
+                break
+            try:
+                value = float(target)
+            except ValueError:
+                return estimator_spec(CONSTANT_METHOD, params=params, at=target, where=where)
+            return estimator_spec(CONSTANT_METHOD, params=params, value_rad_s=value,
+                                  where=where)
+    if low in ESTIMATOR_NAMES:
+        return estimator_spec(low, params=params, where=where)
+    raise ParameterError(f"{where} must be one of {', '.join(ESTIMATOR_NAMES)}, const:wp, "
+                         f"const:we, const:w1, const:<statistic> or const:<rad/s>, got {text!r}")
+
+
+def parse_controller(text: str, *, where: str = "--controller") -> str:
+    """A controller name (any case) as stored: one of :data:`CONTROLLERS`."""
+    key = str(text).strip().lower()
+    if key not in CONTROLLERS:
+        raise ParameterError(f"{where} must be one of {', '.join(CONTROLLERS)}, got {text!r}")
+    return key
+
+
+def parse_fmax(value: Any, *, where: str = "--fmax") -> float | None:
+    """A force limit: a positive force in N, or ``none``/``inf``/``off`` for none."""
+    if value is None:
+        return None
+    if isinstance(value, str):
+        if value.strip().lower() in ("none", "inf", "off"):
+            return None
+        try:
+            value = float(value)
+        except ValueError:
+            raise ParameterError(f"{where} must be a force in N or 'none', got {value!r}") \
+                from None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{where} must be a force in N or 'none', got {value!r}")
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise ParameterError(f"{where} must be positive and finite (or 'none'), got {value!r}")
+    return value
+
+
+def parse_param(text: str, *, where: str = "--param") -> tuple[str, Any]:
+    """``k=v`` -> (k, v) with v as bool, None, int, float or str (in that order of trial)."""
+    key, sep, raw = str(text).partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ParameterError(f"{where} {text!r}: expected key=value")
+    raw = raw.strip()
+    if raw.lower() in ("true", "false"):
+        return key, raw.lower() == "true"
+    if raw.lower() in ("none", "null"):
+        return key, None
+    for conv in (int, float):
+        try:
+            return key, conv(raw)
+        except ValueError:
+            pass
+    return key, raw
+
+
+def constraint_name(fmax_N: float | None) -> str:
+    """Default label of a force limit (``unconstrained``, ``500kN``)."""
+    if fmax_N is None:
+        return "unconstrained"
+    if fmax_N >= 1e3 and float(fmax_N / 1e3).is_integer():
+        return f"{fmax_N / 1e3:g}kN"
+    return f"{fmax_N:g}N"
+
+
+@dataclass(frozen=True)
+class CaseSet:
+    """Everything that determines a record's numbers: the cases and how they are run.
+
+    Attributes
+    ----------
+    estimators : tuple of EstimatorSpec
+    controllers : tuple of str
+    constraints : tuple of ConstraintSpec
+    dt_s : float
+        Largest simulation step, s.
+    mean_after_s : float
+        Estimates before this time are left out of the estimate statistics, s (at most half
+        the record).
+    water_depth_m : float or None
+        Water depth for the wave power (and so the CWR), m; None: deep water.
+    """
+
+    estimators: tuple[EstimatorSpec, ...]
+    controllers: tuple[str, ...]
+    constraints: tuple[ConstraintSpec, ...]
+    dt_s: float = DEFAULT_DT_S
+    mean_after_s: float = DEFAULT_MEAN_AFTER_S
+    water_depth_m: float | None = None
+
+    def __post_init__(self) -> None:
+        for name, items in (("estimators", self.estimators), ("controllers", self.controllers),
+                            ("constraints", self.constraints)):
+            if not items:
+                raise ParameterError(f"a case set needs at least one of {name}")
+        for attr in ("estimators", "constraints"):
+            names = [x.name for x in getattr(self, attr)]
+            dup = sorted({n for n in names if names.count(n) > 1})
+            if dup:
+                raise ParameterError(f"{attr}: duplicate name(s) {', '.join(dup)}")
+        if len(set(self.controllers)) != len(self.controllers):
+            raise ParameterError(f"controllers repeat: {list(self.controllers)}")
+        for c in self.controllers:
+            parse_controller(c, where="controllers")
+        if not (math.isfinite(self.dt_s) and self.dt_s > 0):
+            raise ParameterError(f"dt_s must be positive, got {self.dt_s!r}")
+        if not (math.isfinite(self.mean_after_s) and self.mean_after_s >= 0):
+            raise ParameterError(f"mean_after_s must be >= 0 s, got {self.mean_after_s!r}")
+
+    @classmethod
+    def single(cls, estimator: EstimatorSpec, controller: str, fmax_N: float | None, *,
+               dt_s: float = DEFAULT_DT_S, mean_after_s: float = DEFAULT_MEAN_AFTER_S,
+               water_depth_m: float | None = None) -> "CaseSet":
+        """One case (what ``wectune simulate`` runs)."""
+        return cls((estimator,), (parse_controller(controller),),
+                   (ConstraintSpec(constraint_name(fmax_N), fmax_N),), dt_s=dt_s,
+                   mean_after_s=mean_after_s, water_depth_m=water_depth_m)
+
+    def cases(self) -> Iterable[tuple[EstimatorSpec, str, ConstraintSpec]]:
+        """Every combination, estimator-major (the order of the dataset's dimensions)."""
+        for e in self.estimators:
+            for c in self.controllers:
+                for k in self.constraints:
+                    yield e, c, k
+
+    def to_dict(self) -> dict:
+        """Plain data (JSON-able)."""
+        return asdict(self)
+
+    def content_hash(self) -> str:
+        """sha256 of the case set (part of every result's identity)."""
+        text = json.dumps(self.to_dict(), sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def with_estimator_params(self, point: dict[str, dict[str, Any]]) -> "CaseSet":
+        """Copy whose estimators named in ``point`` take its parameters over their own."""
+        from dataclasses import replace
+
+        estimators = tuple(replace(e, params={**e.params, **point[e.name]})
+                           if e.name in point else e for e in self.estimators)
+        return replace(self, estimators=estimators)

@@ -1,0 +1,126 @@
+"""The body a record is run on: database, radiation state-space, their identity.
+
+:func:`load_context` is the one place a hydrodynamic database is loaded for per-record work
+(the CLI, the study and the sweep workers all call it). A process keeps the contexts it has
+built, so a sweep worker or a study's pool worker loads its database once.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+#: The database shipped with wectune (the paper's cylinder).
+SHIPPED_DATABASE = "shipped"
+#: Default relative kernel-fit tolerance of the radiation state-space.
+DEFAULT_RADIATION_REL_TOL = 0.01
+
+
+@dataclass(frozen=True, eq=False)
+class Context:
+    """A body ready for per-record work.
+
+    Attributes
+    ----------
+    db : HydroDatabase
+        Hydrodynamic database of the body.
+    rss : RadiationStateSpace
+        Radiation state-space fitted to ``db``.
+    database : str
+        ``"shipped"`` or the database's path, as configured.
+    database_hash : str
+        ``db.content_hash()``: part of every result's identity.
+    radiation_rel_tol : float
+        Fit tolerance ``rss`` was built with.
+    characteristic_width_m : float
+        Width the capture width ratio refers to, m: the body's diameter ``2 r`` (NaN when
+        the database does not give a radius, and so NaN CWR).
+    """
+
+    db: object
+    rss: object
+    database: str
+    database_hash: str
+    radiation_rel_tol: float
+    characteristic_width_m: float
+
+    def identity(self) -> dict:
+        """What of the context determines a result's numbers (for identity keys)."""
+        return {"database_sha256": self.database_hash,
+                "radiation_rel_tol": self.radiation_rel_tol,
+                "characteristic_width_m": self.characteristic_width_m}
+
+
+_CONTEXTS: dict = {}
+
+
+def _key(database: str | os.PathLike | None, rel_tol: float) -> tuple:
+    if database is None or str(database) == SHIPPED_DATABASE:
+        return (SHIPPED_DATABASE, rel_tol, None)
+    path = Path(database).expanduser()
+    try:
+        st = path.stat()
+        stamp = (st.st_size, st.st_mtime_ns)
+    except OSError:
+        stamp = None  # load_database reports a missing file
+    return (str(path.resolve()), rel_tol, stamp)
+
+
+def load_context(database: str | os.PathLike | None = None, *,
+                 radiation_rel_tol: float = DEFAULT_RADIATION_REL_TOL) -> Context:
+    """The context of a database (built once per process and database file version).
+
+    Parameters
+    ----------
+    database : str, path or None
+        ``None`` or ``"shipped"`` for the shipped database, else a database netCDF.
+    radiation_rel_tol : float
+        Relative kernel-fit tolerance of the radiation state-space.
+
+    Raises
+    ------
+    DataError
+        Missing or invalid database file.
+    """
+    key = _key(database, float(radiation_rel_tol))
+    ctx = _CONTEXTS.get(key)
+    if ctx is None:
+        from wectune.hydro import load_database, radiation_state_space
+
+        path = None if key[0] == SHIPPED_DATABASE else key[0]
+        db = load_database(path)
+        ctx = context_of(db, database=key[0], radiation_rel_tol=float(radiation_rel_tol),
+                         rss=radiation_state_space(db, rel_tol=float(radiation_rel_tol)))
+        _CONTEXTS[key] = ctx
+    return ctx
+
+
+@dataclass(frozen=True, eq=False)
+class DatabaseOnly:
+    """The part of a context the wave statistics need: the database (no state-space fit)."""
+
+    db: object
+
+
+def load_database_only(database: str | os.PathLike | None = None) -> DatabaseOnly:
+    """The database of a context without fitting its radiation state-space (for statistics
+    and forces alone: ``wectune spectrum``)."""
+    from wectune.hydro import load_database
+
+    key = _key(database, DEFAULT_RADIATION_REL_TOL)
+    return DatabaseOnly(load_database(None if key[0] == SHIPPED_DATABASE else key[0]))
+
+
+def context_of(db, *, database: str = "", radiation_rel_tol: float = DEFAULT_RADIATION_REL_TOL,
+               rss=None) -> Context:
+    """A context around a database object already in memory (e.g. built in a script)."""
+    if rss is None:
+        from wectune.hydro import radiation_state_space
+
+        rss = radiation_state_space(db, rel_tol=radiation_rel_tol)
+    radius = float(getattr(db, "radius_m", math.nan))
+    width = 2.0 * radius if math.isfinite(radius) and radius > 0 else math.nan
+    return Context(db=db, rss=rss, database=database or str(getattr(db, "source", "")),
+                   database_hash=db.content_hash(), radiation_rel_tol=float(radiation_rel_tol),
+                   characteristic_width_m=width)
