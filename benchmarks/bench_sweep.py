@@ -1,7 +1,7 @@
 """Sweep throughput: records per second with 1 and 2 dask workers, parallel efficiency, the
 projected time of a year of half-hourly records, and where the CPU time of a record goes.
 
-Baseline: the serial study runner (``run_records`` with ``jobs=1``, in this process) on the
+Baseline: the serial study runner (``LocalExecutor(1)``, in this process) on the
 48 Hebrides records. One record-run is one record × all combinations of the default
 configuration (EKF, FLL, HHT, constant at ωe × passive, reactive × unconstrained, 500 kN =
 16 simulations).
@@ -17,7 +17,7 @@ Usage::
     python benchmarks/bench_sweep.py [--copies C] [--repeats R] [--records-per-task 4,1]
 
 Prints JSON. Each sweep runs on the cluster ``wectune sweep`` starts itself
-(:func:`wectune.study.sweep.dask_client`, i.e. its worker settings), with ``run_sweep``'s
+(:func:`wectune.pipeline.executors.dask_client`, i.e. its worker settings), with ``run_sweep``'s
 defaults (window, commit interval) and the records per dask task given. Every timed sweep gets
 a fresh cluster (start-up timed apart), a warm-up pass over the 48 originals into a store of
 its own (fresh processes load numba caches and imports), then the timed sweep of 48 × C
@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import os
 import shutil
@@ -64,13 +65,20 @@ def _originals(cfg) -> list[str]:
     return resolve_records(cfg.with_records([str(HEBRIDES)]))
 
 
-def _serial(cfg, specs, db, rss) -> dict:
-    from wectune.study.runner import RecordTask, run_records
+def _serial(cfg, specs) -> dict:
+    from wectune.pipeline.executors import Job, LocalExecutor
+    from wectune.pipeline.tasks import RecordTask
 
-    tasks = [RecordTask(spec=s, label=str(i), detail=False) for i, s in enumerate(specs)]
-    run_records(tasks, cfg, db, rss, jobs=1, use_cache=False)  # a full warm-up pass
+    jobs = [Job(RecordTask(spec=s, label=str(i)), cfg.cases, cfg.context_spec, "")
+            for i, s in enumerate(specs)]
+    executor = LocalExecutor(1)
+
+    def ok(job, outcome):
+        assert outcome.ok, outcome.reason
+
+    executor.run(jobs, ok)  # a full warm-up pass
     t0 = time.perf_counter()
-    run_records(tasks, cfg, db, rss, jobs=1, use_cache=False)
+    executor.run(jobs, ok)
     wall = time.perf_counter() - t0
     return {"records": len(specs), "wall_s": wall, "records_per_s": len(specs) / wall,
             "ms_per_record": 1e3 * wall / len(specs)}
@@ -86,23 +94,28 @@ def _sweep(cfg, originals: list[str], copies: int, n_workers: int,
     """One timed sweep of 48 × copies records on a fresh cluster (start-up and warm-up apart)."""
     import psutil
 
-    from wectune.study.sweep import dask_client, run_sweep
+    from wectune.pipeline.executors import DaskExecutor, dask_client
+    from wectune.pipeline.tasks import execute
+    from wectune.study.sweep import run_sweep
 
     specs = [f"{s}{COPY_TAG}{k}" for k in range(copies) for s in originals]
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     me = psutil.Process()
-    kw = {"load_fn": load_copy, "records_per_task": records_per_task}
+    task_fn = functools.partial(execute, load=load_copy)
     try:
         t0 = time.perf_counter()
         with dask_client(None, n_workers) as client:
             startup = time.perf_counter() - t0
             workers = [psutil.Process(pid) for pid in client.run(os.getpid).values()]
+            executor = DaskExecutor(client=client, records_per_task=records_per_task,
+                                    task_fn=task_fn)
             t1 = time.perf_counter()
-            run_sweep(cfg, tmp / "warm.zarr", originals, client=client, **kw)
+            run_sweep(cfg, tmp / "warm.zarr", originals, executor=executor, load_fn=load_copy)
             warm = time.perf_counter() - t1
             c0, w0 = _cpu_s(me), [_cpu_s(w) for w in workers]
             t1 = time.perf_counter()
-            report = run_sweep(cfg, tmp / "s.zarr", specs, client=client, **kw)
+            report = run_sweep(cfg, tmp / "s.zarr", specs, executor=executor,
+                               load_fn=load_copy)
             wall = time.perf_counter() - t1
             c1, w1 = _cpu_s(me), [_cpu_s(w) for w in workers]
     finally:
@@ -131,19 +144,16 @@ def main() -> None:
                         help="comma-separated records per dask task to measure (default 4,1)")
     args = parser.parse_args()
 
-    from wectune.hydro import load_database, radiation_state_space
     from wectune.study.config import default_config
 
     cfg = default_config()
     originals = _originals(cfg)
-    db = load_database(None)
-    rss = radiation_state_space(db, rel_tol=cfg.radiation_rel_tol)
     bundles = [int(b) for b in args.records_per_task.split(",")]
     serial, sweeps = [], {(b, n): [] for b in bundles for n in (1, 2)}
     # Interleaved (serial, then each bundle size with 1 and 2 workers, repeated): the machine's
     # speed drifts by ±15 % over minutes, and interleaving lets every figure see the same drift.
     for _ in range(args.repeats):
-        serial.append(_serial(cfg, originals, db, rss))
+        serial.append(_serial(cfg, originals))
         for b in bundles:
             for n in (1, 2):
                 sweeps[(b, n)].append(_sweep(cfg, originals, args.copies, n, b))

@@ -21,9 +21,9 @@ True, "method": "numpypad"})`` of emd 0.8.1 step for step, in one compiled call:
   (sample-located) maxima or minima, Σ|r| < 1e-8, or 20 log10(Σx² / Σr²) > 50 dB.
 
 :func:`ar_lstsq` is the minimum-norm least-squares solution ``np.linalg.lstsq(X, y,
-rcond=None)`` computed by Householder QR and an SVD of the small triangular factor. LAPACK on a
-tall 2304 × 8 matrix runs on OpenBLAS's thread pool, which on a busy machine costs 15–40 ms per
-call instead of 0.1 ms; this kernel runs on the calling thread.
+rcond=None)`` computed by Householder QR and an SVD of the small triangular factor. It runs
+on the calling thread: LAPACK on a tall 2304 × 8 matrix would start OpenBLAS's thread pool,
+which on a busy machine costs far more than the solve (benchmarks/README.md).
 """
 from __future__ import annotations
 

@@ -7,8 +7,8 @@ Steps:
    the SD criterion, library defaults otherwise), capped at N = ⌊log₂ Ns⌋ − 1 IMFs (a cap: the
    sift may stop earlier). The default backend (``library="compiled"``,
    :mod:`wectune.estimators._sift`) is that same sift compiled with numba: it gives emd's IMFs
-   to ~1e-13 (tested) at 1/10–1/20 of the cost (benchmarks/README.md), which matters for year-long
-   sweeps. ``library="emd"`` runs emd 0.8.1 itself; PyEMD (``library="pyemd"``) is kept for
+   to ~1e-13 (tested) at a fraction of the cost (benchmarks/README.md), which matters for
+   year-long sweeps. ``library="emd"`` runs emd 0.8.1 itself; PyEMD (``library="pyemd"``) is kept for
    cross-checking — the tests compare them. PyEMD's stopping rules differ, so IMF counts differ
    on broadband seas; the dominant IMF is what matters here.
 2. Dominant IMF c_d = argmax of IMF energy (the residue is not a candidate).
@@ -19,8 +19,8 @@ Steps:
    is continued exactly (an even mirror about the end sample reverses the phase and leaves
    ~0.7 % frequency errors 30 s into the record at 1.28 Hz). An unstable AR fit falls back to
    the mirror (counted: ``n_end_fallback``). The AR fit is a compiled Householder least-squares
-   solve, not LAPACK's: on a busy machine OpenBLAS's thread pool made that one call cost
-   15–40 ms, more than the rest of the estimator. The EMD's own end effects remain: the first and
+   solve, not LAPACK's, whose thread pool would make that one call cost more than the rest of
+   the estimator on a busy machine. The EMD's own end effects remain: the first and
    last ``end_effect_s`` seconds (default 60 s) are less reliable; they are reported in the
    attributes, not removed.
 4. Phase φ = unwrap(atan2(H[c_d], c_d)) and ω = dφ/dt by second-order central differences.

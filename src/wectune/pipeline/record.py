@@ -328,7 +328,7 @@ def record_dataset(cases: CaseSet, metrics: dict, estimates: dict, stats: dict,
     """The per-record dataset of :mod:`wectune.pipeline.schema` from the stages' outputs.
 
     Built in one constructor call: every later assignment would re-align and merge the whole
-    dataset (a tenth of a record's time in a sweep).
+    dataset again.
     """
     table = run_metrics()
     est_names = [e.name for e in cases.estimators]

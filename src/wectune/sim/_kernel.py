@@ -234,8 +234,8 @@ def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit):
     inputs. The runs are laid out along the last axis and every per-step loop runs over
     them innermost, so the compiler vectorises the state update, the unsaturated PTO solve
     and the energy quadrature across runs (SIMD); only the rare saturated PTO solves and
-    divergences take a scalar path. This is what makes a record's 16 combinations about
-    2.5× cheaper than 16 :func:`run` calls.
+    divergences take a scalar path (benchmarks/README.md has the cost against :func:`run`
+    calls).
 
     Parameters
     ----------

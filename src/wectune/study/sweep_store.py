@@ -246,8 +246,7 @@ class SweepGroup:
         self._g.attrs["wectune_sweep"] = meta
         self.meta = meta
         # The caches of array names, capacity and coordinates stay valid: this object is the
-        # store's only writer and made every change to them itself. Re-reading them after
-        # each commit cost a third of a flush.
+        # store's only writer and made every change to them itself.
 
     # -- reading as xarray -----------------------------------------------------------------
     def to_dataset(self, store_path: str | os.PathLike, *, only_ok: bool = False) -> xr.Dataset:

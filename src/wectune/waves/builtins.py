@@ -18,7 +18,8 @@ from wectune.errors import ConfigError
 from wectune.waves.record import SeaRecord
 from wectune.waves.synthetic import bimodal_density, realise, two_wave
 
-#: The study's table (DESIGN §4): Hs (m), ωp, ωe, ω1 (rad/s); force ωe,fe, ω1,fe (rad/s).
+#: The reference study's Tables I and II: Hs (m), ωp, ωe, ω1 (rad/s); force ωe,fe, ω1,fe
+#: (rad/s).
 PAPER_TABLE = {
     "S1": {"Hs_m": 1.26, "omega_p": 0.52, "omega_e": 0.59, "omega_1": 0.70,
            "force_omega_e": 0.54, "force_omega_1": 0.55},

@@ -1,4 +1,4 @@
-"""One-sided wave spectra and the sea-state statistics of DESIGN §2.
+"""One-sided wave spectra and the sea-state statistics (README, "Physics and conventions").
 
 Spectrum estimate (defaults, all configurable through :class:`WelchSettings`):
 
