@@ -116,7 +116,7 @@ def test_prepare_force_refuses_bad_forces():
     values[3] = np.inf
     with pytest.raises(ParameterError, match="non-finite"):
         prepare_force(force_array(values, 0.1))
-    with pytest.raises(ParameterError, match="two samples"):
+    with pytest.raises(ParameterError, match="at least 2 are needed"):
         prepare_force(np.ones(1))
     with pytest.raises(ParameterError, match="dt_s"):
         prepare_force(force_array(np.ones(50), 0.5), dt_s=0.0)

@@ -70,45 +70,23 @@ def as_signal(signal: Any, dt_s: float | None, *, method: str,
               min_samples: int) -> tuple[np.ndarray, np.ndarray, float]:
     """Validate an input record; return (values, time_s, dt_s).
 
-    ``signal`` is a 1-D array or an :class:`xarray.DataArray` with a ``time`` coordinate (s);
-    with a DataArray and ``dt_s=None`` the interval is taken from the coordinate.
+    ``signal`` is a 1-D array or an :class:`xarray.DataArray` with a uniform ``time``
+    coordinate (s) (:func:`wectune.series.uniform_series`); with a DataArray and
+    ``dt_s=None`` the interval is taken from the coordinate.
 
     Raises
     ------
     DataError
-        Not 1-D, too short, non-finite samples (their count and first index are named), all zero,
-        or constant: none of these has a frequency to estimate, and silently returning one would
-        be wrong.
+        Not 1-D, too short, a non-uniform time coordinate, non-finite samples (their count and
+        first index are named), all zero, or constant: none of these has a frequency to
+        estimate, and silently returning one would be wrong.
     ParameterError
         ``dt_s`` not positive, or inconsistent with the time coordinate.
     """
-    time_s = None
-    if isinstance(signal, xr.DataArray):
-        if signal.ndim != 1:
-            raise DataError(f"{method}: signal must be 1-D, got dims {signal.dims}")
-        if "time" in signal.coords:
-            time_s = np.asarray(signal["time"].values, dtype=np.float64)
-        values = np.asarray(signal.values, dtype=np.float64)
-    else:
-        values = np.asarray(signal, dtype=np.float64)
-        if values.ndim != 1:
-            raise DataError(f"{method}: signal must be 1-D, got shape {values.shape}")
-    n = values.size
-    if n < min_samples:
-        raise DataError(f"{method}: signal has {n} samples; at least {min_samples} are needed")
-    if dt_s is None:
-        if time_s is None or time_s.size < 2:
-            raise ParameterError(f"{method}: dt_s is required when the signal has no time "
-                                 "coordinate")
-        dt_s = float(np.median(np.diff(time_s)))
-    dt = check_dt(dt_s)
-    if time_s is None:
-        time_s = np.arange(n, dtype=np.float64) * dt
-    bad = ~np.isfinite(values)
-    if bad.any():
-        first = int(np.flatnonzero(bad)[0])
-        raise DataError(f"{method}: signal has {int(bad.sum())} non-finite samples (first at "
-                        f"index {first}, t = {time_s[first]:.6g} s); fill or cut gaps first")
+    from wectune.series import uniform_series
+
+    series = uniform_series(signal, dt_s, what=method, min_samples=min_samples)
+    values, time_s, dt = series.values, series.time_s, series.dt_s
     if not np.any(values):
         raise DataError(f"{method}: signal is identically zero; no frequency to estimate")
     if np.ptp(values) == 0.0:

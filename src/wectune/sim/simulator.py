@@ -69,30 +69,14 @@ def _ensure_compiled() -> None:
 
 def _force_series(fe, dt_s: float) -> tuple[np.ndarray, float, float]:
     """Values (N), sampling interval (s) and start time (s) of the excitation force."""
+    from wectune.series import uniform_series
+
     if isinstance(fe, xr.DataArray):
         if "time" not in fe.coords:
             raise ParameterError("excitation force: DataArray needs a 'time' coordinate (s)")
-        t = np.asarray(fe["time"].values, dtype=float)
-        values = np.asarray(fe.values, dtype=float).reshape(-1)
-        if t.size != values.size:
-            raise ParameterError("excitation force: must be one-dimensional along 'time'")
-        if t.size < 2:
-            raise ParameterError("excitation force: needs at least two samples")
-        steps = np.diff(t)
-        dt_in = float(np.median(steps))
-        if not (dt_in > 0 and np.all(np.abs(steps - dt_in) <= 1e-6 * dt_in)):
-            raise ParameterError("excitation force: the time coordinate must be uniform and "
-                                 "increasing")
-        t0 = float(t[0])
-    else:
-        values = np.asarray(fe, dtype=float).reshape(-1)
-        if values.size < 2:
-            raise ParameterError("excitation force: needs at least two samples")
-        dt_in, t0 = float(dt_s), 0.0
-    if not np.all(np.isfinite(values)):
-        bad = int(np.count_nonzero(~np.isfinite(values)))
-        raise ParameterError(f"excitation force: {bad} non-finite sample(s)")
-    return values, dt_in, t0
+        dt_s = None
+    s = uniform_series(fe, dt_s, what="excitation force", data_error=ParameterError)
+    return s.values, s.dt_s, s.t0_s
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
