@@ -59,3 +59,13 @@ def write_netcdf_atomic(dataset, path: str | os.PathLike, **kwargs) -> None:
     """Write an xarray Dataset to netCDF atomically."""
     with atomic_path(path) as tmp:
         dataset.to_netcdf(tmp, **kwargs)
+
+
+def user_cache_dir() -> Path:
+    """wectune's cache folder: ``$WECTUNE_CACHE_DIR``, else ``$XDG_CACHE_HOME/wectune``, else
+    ``~/.cache/wectune``. Everything in it can be deleted at any time."""
+    env = os.environ.get("WECTUNE_CACHE_DIR")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "wectune"

@@ -110,12 +110,10 @@ class ResultCache:
 
 
 def default_cache_dir() -> Path:
-    """Folder of the per-record cache: ``$WECTUNE_CACHE_DIR`` or the user cache folder."""
-    env = os.environ.get("WECTUNE_CACHE_DIR")
-    if env:
-        return Path(env) / "study"
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "wectune" / "study"
+    """Folder of the per-record cache: ``study/`` in :func:`wectune.io.user_cache_dir`."""
+    from wectune.io import user_cache_dir
+
+    return user_cache_dir() / "study"
 
 
 def execute(task: RecordTask, cases: CaseSet, context, *, configuration_key: str = "",
