@@ -14,7 +14,10 @@ Peak memory is the largest sum of the resident set sizes of the study process an
 processes, sampled every 20 ms. Medians over ``--repeats`` runs (cold runs use a new cache
 folder each time).
 
-Usage: ``python benchmarks/bench_study.py [--repeats N]``.
+``--baseline-src DIR`` also times the warm study of another source tree (e.g. an earlier
+commit's ``src/``), interleaved with this one's, and reports the ratio baseline / this.
+
+Usage: ``python benchmarks/bench_study.py [--repeats N] [--baseline-src DIR]``.
 """
 from __future__ import annotations
 
@@ -41,9 +44,12 @@ def _tree_rss(proc: psutil.Process) -> int:
     return total
 
 
-def run_once(out: Path, numba_cache: Path, result_cache: Path, jobs: int | None) -> dict:
+def run_once(out: Path, numba_cache: Path, result_cache: Path, jobs: int | None,
+             src: Path | None = None) -> dict:
     env = dict(os.environ, NUMBA_CACHE_DIR=str(numba_cache),
                WECTUNE_CACHE_DIR=str(result_cache))
+    if src is not None:
+        env["PYTHONPATH"] = str(src)
     cmd = [sys.executable, "-m", "wectune", "study", "--out", str(out), "--no-progress",
            "--json"]
     if jobs is not None:
@@ -70,7 +76,11 @@ def run_once(out: Path, numba_cache: Path, result_cache: Path, jobs: int | None)
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--baseline-src", type=Path, default=None)
     args = parser.parse_args()
+    if args.baseline_src is not None:
+        compare(args.repeats, args.baseline_src)
+        return
     runs: dict[str, list[dict]] = {"cold": [], "warm": [], "warm_results_cached": [],
                                    "warm_one_process": []}
     with tempfile.TemporaryDirectory() as tmp:
@@ -100,6 +110,27 @@ def main() -> None:
     out["two_process_speedup_warm"] = (out["warm_one_process"]["wall_s_median"]
                                        / out["warm"]["wall_s_median"])
     out["targets"] = {"cold_wall_s": 20.0, "warm_wall_s": 8.0, "peak_rss_MB": 1536.0}
+    print(json.dumps(out, indent=2))
+
+
+def compare(repeats: int, baseline: Path) -> None:
+    """Warm study of this tree and of ``baseline``, interleaved (same machine load)."""
+    trees = {"this": Path(__file__).resolve().parents[1] / "src", "baseline": baseline}
+    walls: dict[str, list[float]] = {t: [] for t in trees}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for tree, src in trees.items():  # fill each tree's numba cache
+            run_once(tmp / f"prime-{tree}", tmp / f"numba-{tree}", tmp / f"res-p-{tree}",
+                     None, src)
+        for i in range(repeats):
+            for tree, src in trees.items():
+                walls[tree].append(run_once(tmp / f"{tree}{i}", tmp / f"numba-{tree}",
+                                            tmp / f"res-{tree}{i}", None, src)["wall_s"])
+    out = {t: {"warm_wall_s_median": statistics.median(w),
+               "warm_wall_s_all": [round(x, 2) for x in w]} for t, w in walls.items()}
+    out["baseline_over_this"] = (out["baseline"]["warm_wall_s_median"]
+                                 / out["this"]["warm_wall_s_median"])
+    out["load_average_1min"] = os.getloadavg()[0]
     print(json.dumps(out, indent=2))
 
 

@@ -400,16 +400,18 @@ class DaskExecutor:
         # Refill when a quarter of the window is free: the workers keep ≥ 3/4 of it queued.
         refill = max(per_task, window // 4)
         inflight: dict[str, tuple[Any, list[Job]]] = {}
-        state = {"records": 0, "exhausted": False}
+        n_records = 0         # records in flight
+        exhausted = False     # every job has been submitted
         ac = as_completed()
 
         def top_up(force: bool = False) -> None:
-            room = window - state["records"]
-            if state["exhausted"] or room <= 0 or (room < refill and not force):
+            nonlocal n_records, exhausted
+            room = window - n_records
+            if exhausted or room <= 0 or (room < refill and not force):
                 return
             items = list(itertools.islice(jobs, room))
             if len(items) < room:
-                state["exhausted"] = True
+                exhausted = True
             # bundles never mix configurations (a grid sweep has several)
             by_config: dict[int, list[Job]] = {}
             for job in items:
@@ -427,7 +429,7 @@ class DaskExecutor:
                                   pure=False)
                 for fut, b in zip(futs, bundles):
                     inflight[fut.key] = (fut, b)
-                    state["records"] += len(b)
+                    n_records += len(b)
                 ac.update(futs)
 
         try:
@@ -445,7 +447,7 @@ class DaskExecutor:
                             by_key[f.key] = f.result()
                 for fut in done:
                     _, members = inflight.pop(fut.key)
-                    state["records"] -= len(members)
+                    n_records -= len(members)
                     outcomes = by_key.get(fut.key)
                     if isinstance(outcomes, list) and len(outcomes) == len(members) and all(
                             isinstance(o, RecordOutcome) for o in outcomes):
