@@ -3,8 +3,8 @@
 ``make_estimator(name, **params).estimate(signal, dt_s)`` returns an :class:`xarray.Dataset` on
 the input's time grid with ``omega_rad_s`` (and ``amplitude``, ``phase_rad`` where the method
 gives them) and attributes ``method``, ``n_clamped``, ``causal`` and the parameters
-(``param_<name>``). Online estimators also offer ``reset(dt_s, first_sample)`` and
-``update(chunk)``.
+(``param_<name>``). Online estimators (ekf, fll, hht-online) also offer
+``reset(dt_s, first_sample)`` and ``update(chunk)``.
 """
 from __future__ import annotations
 
@@ -15,12 +15,15 @@ from wectune.estimators._common import parameters, summarise
 from wectune.estimators.ekf import EKFConfig, EKFEstimator
 from wectune.estimators.fll import FLLConfig, FLLEstimator
 from wectune.estimators.hht import HHTConfig, HHTEstimator, hilbert_spectrum
+from wectune.estimators.hht_online import HHTOnlineConfig, HHTOnlineEstimator
 
-ESTIMATORS: dict[str, type] = {"ekf": EKFEstimator, "fll": FLLEstimator, "hht": HHTEstimator}
+ESTIMATORS: dict[str, type] = {"ekf": EKFEstimator, "fll": FLLEstimator, "hht": HHTEstimator,
+                               "hht-online": HHTOnlineEstimator}
 
 
 def make_estimator(name: str, **params: Any):
-    """Build an estimator by name (``"ekf"``, ``"fll"``, ``"hht"``) from keyword parameters.
+    """Build an estimator by name (``"ekf"``, ``"fll"``, ``"hht"``, ``"hht-online"``) from keyword
+    parameters.
 
     Raises
     ------
@@ -41,5 +44,6 @@ def make_estimator(name: str, **params: Any):
 
 
 __all__ = ["make_estimator", "EKFEstimator", "EKFConfig", "FLLEstimator", "FLLConfig",
-           "HHTEstimator", "HHTConfig", "hilbert_spectrum", "ESTIMATORS", "parameters",
+           "HHTEstimator", "HHTConfig", "HHTOnlineEstimator", "HHTOnlineConfig",
+           "hilbert_spectrum", "ESTIMATORS", "parameters",
            "summarise"]
