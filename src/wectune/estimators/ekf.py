@@ -157,6 +157,69 @@ def _normalise(y, dt, scale, tau, aux):
 
 
 @njit(cache=True)
+def ekf_step(yk, dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux, T, M, K, out):
+    """One EKF sample in place on x, P, aux (T, M, K are 3×3, 3×3, 3 scratch arrays).
+
+    Writes ω̂, amplitude and phase into ``out[0:3]``; returns False if the state became
+    non-finite (x is then left as it was after the innovation).
+    """
+    yn, amp = _normalise(yk, dt, scale, tau, aux)
+    # --- innovation (J_h = [1, 0, 0]) ---
+    S = P[0, 0] + R
+    for i in range(3):
+        K[i] = P[i, 0] / S
+    innov = yn - x[0]
+    for i in range(3):
+        x[i] += K[i] * innov
+    # Joseph form: P = (I - K H) P (I - K H)^T + K R K^T
+    for i in range(3):
+        for j in range(3):
+            T[i, j] = (1.0 if i == j else 0.0) - (K[i] if j == 0 else 0.0)
+    _congruence(T, P, M)
+    for i in range(3):
+        for j in range(3):
+            P[i, j] += K[i] * R * K[j]
+    if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2])):
+        return False
+    if x[2] < omega_lo:
+        x[2] = omega_lo
+        aux[_NCLAMP] += 1.0
+    elif x[2] > omega_hi:
+        x[2] = omega_hi
+        aux[_NCLAMP] += 1.0
+    out[0] = x[2]
+    out[1] = amp * math.sqrt(x[0] * x[0] + x[1] * x[1])
+    out[2] = math.atan2(-x[1], x[0])
+    # --- prediction: rotation by ω·Ts ---
+    c = math.cos(x[2] * dt)
+    s = math.sin(x[2] * dt)
+    p0 = c * x[0] + s * x[1]
+    p1 = -s * x[0] + c * x[1]
+    x[0] = p0
+    x[1] = p1
+    T[0, 0] = c
+    T[0, 1] = s
+    T[0, 2] = dt * p1
+    T[1, 0] = -s
+    T[1, 1] = c
+    T[1, 2] = -dt * p0
+    T[2, 0] = 0.0
+    T[2, 1] = 0.0
+    T[2, 2] = 1.0
+    _congruence(T, P, M)
+    for i in range(3):
+        for j in range(3):
+            P[i, j] += Q[i, j]
+    # keep P exactly symmetric against round-off
+    for i in range(3):
+        for j in range(i + 1, 3):
+            v = 0.5 * (P[i, j] + P[j, i])
+            P[i, j] = v
+            P[j, i] = v
+    return True
+
+
+@njit(cache=True)
 def ekf_kernel(y, dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux,
                out_omega, out_amp, out_phase):
     """Run the EKF over ``y`` in place; x, P hold the prior for the next sample.
@@ -168,60 +231,14 @@ def ekf_kernel(y, dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux,
     T = np.empty((3, 3))
     M = np.empty((3, 3))
     K = np.empty(3)
+    out = np.empty(3)
     for k in range(y.size):
-        yn, amp = _normalise(y[k], dt, scale, tau, aux)
-        # --- innovation (J_h = [1, 0, 0]) ---
-        S = P[0, 0] + R
-        for i in range(3):
-            K[i] = P[i, 0] / S
-        innov = yn - x[0]
-        for i in range(3):
-            x[i] += K[i] * innov
-        # Joseph form: P = (I - K H) P (I - K H)^T + K R K^T
-        for i in range(3):
-            for j in range(3):
-                T[i, j] = (1.0 if i == j else 0.0) - (K[i] if j == 0 else 0.0)
-        _congruence(T, P, M)
-        for i in range(3):
-            for j in range(3):
-                P[i, j] += K[i] * R * K[j]
-        if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2])):
+        if not ekf_step(y[k], dt, x, P, Q, R, omega_lo, omega_hi, scale, tau, aux, T, M, K,
+                        out):
             return k
-        if x[2] < omega_lo:
-            x[2] = omega_lo
-            aux[_NCLAMP] += 1.0
-        elif x[2] > omega_hi:
-            x[2] = omega_hi
-            aux[_NCLAMP] += 1.0
-        out_omega[k] = x[2]
-        out_amp[k] = amp * math.sqrt(x[0] * x[0] + x[1] * x[1])
-        out_phase[k] = math.atan2(-x[1], x[0])
-        # --- prediction: rotation by ω·Ts ---
-        c = math.cos(x[2] * dt)
-        s = math.sin(x[2] * dt)
-        p0 = c * x[0] + s * x[1]
-        p1 = -s * x[0] + c * x[1]
-        x[0] = p0
-        x[1] = p1
-        T[0, 0] = c
-        T[0, 1] = s
-        T[0, 2] = dt * p1
-        T[1, 0] = -s
-        T[1, 1] = c
-        T[1, 2] = -dt * p0
-        T[2, 0] = 0.0
-        T[2, 1] = 0.0
-        T[2, 2] = 1.0
-        _congruence(T, P, M)
-        for i in range(3):
-            for j in range(3):
-                P[i, j] += Q[i, j]
-        # keep P exactly symmetric against round-off
-        for i in range(3):
-            for j in range(i + 1, 3):
-                v = 0.5 * (P[i, j] + P[j, i])
-                P[i, j] = v
-                P[j, i] = v
+        out_omega[k] = out[0]
+        out_amp[k] = out[1]
+        out_phase[k] = out[2]
     return -1
 
 

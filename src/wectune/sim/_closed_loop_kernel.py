@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from wectune.estimators import _hht_online
-from wectune.estimators.ekf import ekf_kernel
+from wectune.estimators.ekf import ekf_step
 from wectune.estimators.fll import fll_kernel
 from wectune.observer import _kernel as obs
 from wectune.sim._kernel import (ACC_E_ABSORBED, ACC_E_EXCITATION, ACC_E_RADIATED,
@@ -75,7 +75,7 @@ def gains(code, w, grid, added_mass, damping, mass, stiffness):
 def _estimate(method, y, first, dt, ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, ekf_scale,
               ekf_tau, ekf_aux, fll_state, fll_kappa, fll_gamma, fll_gain, fll_tau, fll_scale,
               fll_lo, fll_hi, hht_hist, hht_ip, hht_fp, hht_ist, hht_fst, hht_kh, buf, o1, o2,
-              o3):
+              o3, e_t, e_m, e_k):
     """One estimator step; ``first`` applies the first-sample part of the estimator's reset.
     Returns ω̂ (rad/s), or NaN if the estimator's state became non-finite."""
     if method == EST_EKF:
@@ -86,10 +86,10 @@ def _estimate(method, y, first, dt, ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, 
                 ekf_x[0] = math.copysign(1.0 / math.sqrt(2.0), y)
             else:
                 ekf_x[0] = 0.0
-        buf[0] = y
-        bad = ekf_kernel(buf, dt, ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, ekf_scale,
-                         ekf_tau, ekf_aux, o1, o2, o3)
-        return o1[0] if bad < 0 else math.nan
+        if ekf_step(y, dt, ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, ekf_scale, ekf_tau,
+                    ekf_aux, e_t, e_m, e_k, o3):
+            return o3[0]
+        return math.nan
     if method == EST_FLL:
         if first:
             fll_state[3] = y / fll_scale
@@ -129,7 +129,10 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit,
     buf = np.zeros(1)
     o1 = np.zeros(1)
     o2 = np.zeros(1)
-    o3 = np.zeros(1)
+    o3 = np.zeros(3)
+    e_t = np.empty((3, 3))
+    e_m = np.empty((3, 3))
+    e_k = np.empty(3)
     acc = np.zeros(N_ACC)
     e_abs = 0.0
     e_rea = 0.0
@@ -174,7 +177,8 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit,
             wk = _estimate(method, y, k_done == 0, dt_ctrl, ekf_x, ekf_p, ekf_q, ekf_r,
                            ekf_lo, ekf_hi, ekf_scale, ekf_tau, ekf_aux, fll_state, fll_kappa,
                            fll_gamma, fll_gain, fll_tau, fll_scale, fll_lo, fll_hi, hht_hist,
-                           hht_ip, hht_fp, hht_ist, hht_fst, hht_kh, buf, o1, o2, o3)
+                           hht_ip, hht_fp, hht_ist, hht_fst, hht_kh, buf, o1, o2, o3,
+                           e_t, e_m, e_k)
             if not math.isfinite(wk):
                 est_failed = 1
                 status = STATUS_DIVERGED
@@ -201,7 +205,8 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit,
             wk = _estimate(method, y, k_done == 0, dt_ctrl, ekf_x, ekf_p, ekf_q, ekf_r,
                            ekf_lo, ekf_hi, ekf_scale, ekf_tau, ekf_aux, fll_state, fll_kappa,
                            fll_gamma, fll_gain, fll_tau, fll_scale, fll_lo, fll_hi, hht_hist,
-                           hht_ip, hht_fp, hht_ist, hht_fst, hht_kh, buf, o1, o2, o3)
+                           hht_ip, hht_fp, hht_ist, hht_fst, hht_kh, buf, o1, o2, o3,
+                           e_t, e_m, e_k)
             if not math.isfinite(wk):
                 est_failed = 1
                 status = STATUS_DIVERGED
