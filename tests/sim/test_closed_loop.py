@@ -206,3 +206,31 @@ def test_local_interpolation_is_local_and_passes_through_the_samples():
     y2 = upsample_local(x2, 8)
     first = np.flatnonzero(y != y2)[0]
     assert first >= (200 - 16) * 8
+
+
+@pytest.mark.slow
+def test_hebrides_observed_against_known(db, rss, hebrides_dir):
+    """Observed (causal) vs known on three Hebrides records, PC and constrained RC at 500 kN:
+    every run finishes, balances its energy and has an observer fit ≥ 0.95; the penalties are
+    printed (the full table over all records is benchmarks/observed_penalty.py's), not
+    asserted."""
+    import wectune.waves as waves
+
+    files = sorted(p for p in hebrides_dir.iterdir() if p.suffix == ".raw")
+    lines = []
+    for path in files[::20][:3]:
+        rec = waves.load_record(str(path))
+        fe = excitation_force(rec, db)
+        for method in ESTIMATORS:
+            omega = make_estimator(method).estimate(fe)["omega_rad_s"].values
+            for ctrl in ("passive", "reactive"):
+                known = simulate(fe, db, schedule=pto_gains(ctrl, omega, db), fmax_N=5e5,
+                                 rss=rss).metrics
+                obs = simulate_closed_loop(fe, db, rss, method, ctrl, 5e5).metrics
+                assert obs["status"] == "ok"
+                assert abs(obs["energy_balance_rel_error"]) < 5e-3
+                assert obs["observer_goodness_of_fit"] >= 0.95
+                penalty = 1 - obs["energy_absorbed_J"] / known["energy_absorbed_J"]
+                assert math.isfinite(penalty)
+                lines.append(f"{path.name} {method:10s} {ctrl:8s} penalty {penalty:+.4f}")
+    print("\n" + "\n".join(lines))
