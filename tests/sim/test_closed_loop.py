@@ -234,3 +234,14 @@ def test_hebrides_observed_against_known(db, rss, hebrides_dir):
                 assert math.isfinite(penalty)
                 lines.append(f"{path.name} {method:10s} {ctrl:8s} penalty {penalty:+.4f}")
     print("\n" + "\n".join(lines))
+
+
+def test_bad_forces(db, rss):
+    t = np.arange(100) * 0.78125
+    with pytest.raises(ParameterError, match="uniform"):
+        simulate_closed_loop(xr.DataArray(np.ones(100), coords={"time": t ** 1.01},
+                                          dims="time"), db, rss)
+    bad = np.sin(t)
+    bad[5] = np.nan
+    with pytest.raises(ParameterError, match="non-finite"):
+        simulate_closed_loop(xr.DataArray(bad, coords={"time": t}, dims="time"), db, rss)

@@ -108,12 +108,25 @@ def _estimator_spec(estimator) -> tuple[str, dict]:
 
 
 def _force_input(fe) -> tuple[np.ndarray, float, float]:
-    from wectune.sim.simulator import _force_series
-
-    if not isinstance(fe, xr.DataArray):
+    """Values (N), sampling interval (s) and start time (s) of the true force, validated."""
+    if not isinstance(fe, xr.DataArray) or "time" not in fe.coords:
         raise ParameterError("closed loop: the excitation force must be an xarray.DataArray "
                              "with a 'time' coordinate (as waves.excitation_force returns)")
-    return _force_series(fe, 0.0)
+    t = np.asarray(fe["time"].values, dtype=float)
+    values = np.asarray(fe.values, dtype=float).reshape(-1)
+    if t.size != values.size or t.size < 2:
+        raise ParameterError("closed loop: the excitation force must be one-dimensional along "
+                             "'time' with at least two samples")
+    steps = np.diff(t)
+    dt_in = float(np.median(steps))
+    if not (dt_in > 0 and np.all(np.abs(steps - dt_in) <= 1e-6 * dt_in)):
+        raise ParameterError("closed loop: the force's time coordinate must be uniform and "
+                             "increasing")
+    if not np.all(np.isfinite(values)):
+        bad = int(np.count_nonzero(~np.isfinite(values)))
+        raise ParameterError(f"closed loop: the excitation force has {bad} non-finite "
+                             "sample(s)")
+    return values, dt_in, float(t[0])
 
 
 @functools.lru_cache(maxsize=16)
@@ -182,10 +195,8 @@ def _estimator_arrays(method: str, params: dict, dt_ctrl: float):
     if method == "ekf":
         from wectune.sim._closed_loop_kernel import EST_EKF as code
 
-        if est.config.input_scale is None:
-            est.reset(dt_ctrl, 0.0)
-        else:
-            est.reset(dt_ctrl, 0.0)
+        # the first sample's part of the reset (ψ0) is applied inside the compiled loop
+        est.reset(dt_ctrl, 0.0)
         cfg = est.config
         ekf = (est._x, est._P, est._Q, float(cfg.r), float(est._lo), float(est._hi),
                float(est._scale), float(cfg.scale_tau_s), est._aux)
