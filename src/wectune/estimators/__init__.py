@@ -3,8 +3,8 @@
 ``make_estimator(name, **params).estimate(signal, dt_s)`` returns an :class:`xarray.Dataset` on
 the input's time grid with ``omega_rad_s`` (and ``amplitude``, ``phase_rad`` where the method
 gives them) and attributes ``method``, ``n_clamped``, ``causal`` and the parameters
-(``param_<name>``). Online estimators also offer ``reset(dt_s, first_sample)`` and
-``update(chunk)``.
+(``param_<name>``). Online estimators (ekf, fll, hht-online) also offer
+``reset(dt_s, first_sample)`` and ``update(chunk)``.
 
 The estimator classes are imported on first use (each pulls in numba and compiles or loads
 its kernels), so naming the estimators (:data:`ESTIMATOR_NAMES`) costs nothing.
@@ -21,6 +21,7 @@ _REGISTRY: dict[str, tuple[str, str]] = {
     "ekf": ("wectune.estimators.ekf", "EKFEstimator"),
     "fll": ("wectune.estimators.fll", "FLLEstimator"),
     "hht": ("wectune.estimators.hht", "HHTEstimator"),
+    "hht-online": ("wectune.estimators.hht_online", "HHTOnlineEstimator"),
 }
 #: Names :func:`make_estimator` accepts (lower case).
 ESTIMATOR_NAMES: tuple[str, ...] = tuple(_REGISTRY)
@@ -30,6 +31,8 @@ _LAZY = {
     "FLLEstimator": "wectune.estimators.fll", "FLLConfig": "wectune.estimators.fll",
     "HHTEstimator": "wectune.estimators.hht", "HHTConfig": "wectune.estimators.hht",
     "hilbert_spectrum": "wectune.estimators.hht",
+    "HHTOnlineEstimator": "wectune.estimators.hht_online",
+    "HHTOnlineConfig": "wectune.estimators.hht_online",
     "parameters": "wectune.estimators._common", "summarise": "wectune.estimators._common",
 }
 
@@ -51,7 +54,8 @@ def estimator_class(name: str) -> type:
 
 
 def make_estimator(name: str, **params: Any):
-    """Build an estimator by name (``"ekf"``, ``"fll"``, ``"hht"``) from keyword parameters.
+    """Build an estimator by name (``"ekf"``, ``"fll"``, ``"hht"``, ``"hht-online"``) from keyword
+    parameters.
 
     Raises
     ------
@@ -78,4 +82,5 @@ def __getattr__(name: str):
 
 __all__ = ["make_estimator", "estimator_class", "ESTIMATOR_NAMES", "EKFEstimator",
            "EKFConfig", "FLLEstimator", "FLLConfig", "HHTEstimator", "HHTConfig",
-           "hilbert_spectrum", "parameters", "summarise"]
+           "HHTOnlineEstimator", "HHTOnlineConfig", "hilbert_spectrum", "parameters",
+           "summarise"]
