@@ -54,7 +54,8 @@ def main(max_records: int | None = None) -> dict:
                                  rss=rss).metrics
                 orc = simulate_closed_loop(fe, db, rss, method, ctrl, 5e5, oracle=True,
                                            gain_delay_steps=1).metrics
-                obs = simulate_closed_loop(fe, db, rss, method, ctrl, 5e5).metrics
+                obs_run = simulate_closed_loop(fe, db, rss, method, ctrl, 5e5)
+                obs = obs_run.metrics
                 obn = simulate_closed_loop(fe, db, rss, method, ctrl, 5e5, noisy).metrics
                 e = known["energy_absorbed_J"]
                 rows.append({"record": path.name, "estimator": method, "controller": ctrl,
@@ -64,8 +65,8 @@ def main(max_records: int | None = None) -> dict:
                              "penalty_observed_noise_1cm": 1 - obn["energy_absorbed_J"] / e,
                              "observer_gof": obs["observer_goodness_of_fit"],
                              "observer_gof_noise_1cm": obn["observer_goodness_of_fit"],
-                             "omega_mean_known": known["omega_hat_mean_rad_s"],
-                             "omega_mean_observed": obs["omega_hat_mean_rad_s"]})
+                             "omega_mean_known": float(np.mean(w)),
+                             "omega_mean_observed": float(np.mean(obs_run.omega_hat_rad_s))})
     summary = {}
     for method in ("ekf", "fll", "hht-online"):
         for ctrl in ("passive", "reactive"):

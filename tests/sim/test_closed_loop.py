@@ -134,7 +134,9 @@ def test_observed_run_energy_balance_and_observer_fit(db, rss, fe_s2, method):
     assert abs(m["energy_balance_rel_error"]) < 5e-3
     assert m["observer_goodness_of_fit"] >= 0.95
     assert m["gain_delay_steps"] == 1 and m["estimator"] == method
-    assert 0.1 < m["omega_hat_mean_rad_s"] < 3.0
+    assert np.all(np.isfinite(res.omega_hat_rad_s))
+    assert 0.1 < float(np.mean(res.omega_hat_rad_s)) < 3.0
+    assert res.omega_hat_rad_s.size == res.time_controller_s.size == fe_s2.size
 
 
 def test_timeseries_apply_the_gains_after_the_delay(db, rss, fe_s2):

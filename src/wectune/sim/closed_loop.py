@@ -50,6 +50,7 @@ from wectune.observer import ObserverConfig, build_observer, goodness_of_fit, me
 from wectune.sim import _kernel
 from wectune.sim.discretise import _IdentityCache, discrete_system, state_space_for
 from wectune.sim.resample import simulation_step
+from wectune.sim.simulator import run_metrics
 
 #: Estimators the closed loop can run (causal, online).
 CLOSED_LOOP_ESTIMATORS = ("ekf", "fll", "hht-online")
@@ -76,10 +77,16 @@ class ClosedLoopResult:
         (see :func:`simulate_closed_loop`).
     timeseries : xarray.Dataset or None
         Time series when requested.
+    omega_hat_rad_s : ndarray
+        The estimated frequency at each controller sample, rad/s (NaN past a divergence).
+    time_controller_s : ndarray
+        Times of the controller samples, s.
     """
 
     metrics: dict
     timeseries: xr.Dataset | None = field(default=None)
+    omega_hat_rad_s: np.ndarray | None = field(default=None)
+    time_controller_s: np.ndarray | None = field(default=None)
 
     @property
     def ok(self) -> bool:
@@ -294,8 +301,8 @@ def simulate_closed_loop(fe, db, rss=None, estimator="ekf", controller: str = "p
         max_power_W, max_excursion_m, max_velocity_m_s, reactive_energy_net_J,
         reactive_energy_gross_J, reactive_ratio, energy_excitation_J, energy_radiated_J,
         energy_stored_change_J, energy_balance_rel_error, n_clamped, n_nonfinite,
-        n_saturated_damping, n_saturated_spring, omega_hat_mean_rad_s, status, diverged_at_s,
-        duration_s, dt_s, n_steps, controller, fmax_N, elapsed_s (wall time after
+        n_saturated_damping, n_saturated_spring, status, diverged_at_s,
+        duration_s, dt_s, n_steps, controller, elapsed_s (wall time after
         compilation and model set-up), model_setup_s; and estimator, fe_source ("observer" or
         "oracle"), gain_delay_steps, gain_delay_s, observer_dt_s,
         observer_goodness_of_fit (1 − ‖f̂ − f‖/‖f − f̄‖ at the observer's samples after
@@ -389,9 +396,8 @@ def _run(fe, db, rss, estimator, controller, fmax_N, cfg, oracle, gain_delay_ste
         model.g0_sim, model.g1_sim, omega_out, bp_out, sp_out, fe_hat, ts)
     t_sim = t0 + dt * np.arange(n_sim)
     hold = np.minimum(np.maximum(np.arange(n_sim) - delay, 0) // factor, n_ctrl - 1)
-    m = _metrics(int(status), int(n_done), acc, state, sysd, dt, n_sim, t_sim, controller, fmax,
-                 omega_out[hold] if k_done == n_ctrl else np.full(n_sim, math.nan),
-                 int(n_clamped))
+    m = run_metrics(int(status), int(n_done), acc, state, sysd, t_sim, controller=controller,
+                    n_clamped=int(n_clamped), n_nonfinite=0)
     obs_idx = np.arange(n_obs) * model.steps
     t_obs = t_sim[obs_idx]
     n_obs_done = min(n_obs, (int(n_done) - 1) // model.steps + 1)
@@ -422,61 +428,9 @@ def _run(fe, db, rss, estimator, controller, fmax_N, cfg, oracle, gain_delay_ste
         series.attrs.update({**cfg.to_attrs(), "estimator": method,
                              "fe_source": m["fe_source"], "gain_delay_steps": delay})
     m["elapsed_s"] = time.perf_counter() - start - setup_s
-    return ClosedLoopResult(m, series)
-
-
-def _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, controller, fmax, omega_sim,
-             n_clamped) -> dict:
-    """The simulator's metrics, with its formulas and arithmetic (simulator._metrics)."""
-    duration = dt * (n_t - 1)
-    m: dict = {
-        "status": "ok" if status == _kernel.STATUS_OK else "diverged",
-        "diverged_at_s": math.nan if status == _kernel.STATUS_OK else float(t_sim[n_done - 1]),
-        "controller": controller,
-        "fmax_N": fmax if math.isfinite(fmax) else None,
-        "dt_s": dt,
-        "duration_s": duration,
-        "n_steps": int(n_t - 1),
-        "n_clamped": int(n_clamped),
-        "n_nonfinite": 0,
-        "n_saturated_damping": int(acc[_kernel.ACC_N_SAT_DAMPING]),
-        "n_saturated_spring": int(acc[_kernel.ACC_N_SAT_SPRING]),
-        "omega_hat_mean_rad_s": float(np.mean(omega_sim)) if np.isfinite(omega_sim).all()
-        else math.nan,
-    }
-    keys = ("energy_absorbed_J", "mean_power_W", "p2a", "max_force_N", "max_power_W",
-            "max_excursion_m", "max_velocity_m_s", "reactive_energy_net_J",
-            "reactive_energy_gross_J", "reactive_ratio", "energy_excitation_J",
-            "energy_radiated_J", "energy_stored_change_J", "energy_balance_rel_error")
-    if status != _kernel.STATUS_OK:
-        m.update({k: math.nan for k in keys})
-        return m
-    e_abs = float(acc[_kernel.ACC_E_ABSORBED])
-    e_r = float(acc[_kernel.ACC_E_REACTIVE])
-    p_mean = e_abs / duration
-    x, v = float(state[0]), float(state[1])
-    stored = 0.5 * sysd.inertia_kg * v * v + 0.5 * sysd.stiffness_N_per_m * x * x
-    e_exc = float(acc[_kernel.ACC_E_EXCITATION])
-    e_rad = float(acc[_kernel.ACC_E_RADIATED])
-    residual = e_exc - (e_abs + e_r + e_rad + stored)
-    scale = max(abs(e_exc), abs(e_abs) + abs(e_r) + abs(e_rad) + abs(stored))
-    m.update({
-        "energy_absorbed_J": e_abs,
-        "mean_power_W": p_mean,
-        "p2a": float(acc[_kernel.ACC_MAX_POWER]) / p_mean if p_mean > 0 else math.nan,
-        "max_force_N": float(acc[_kernel.ACC_MAX_FORCE]),
-        "max_power_W": float(acc[_kernel.ACC_MAX_POWER]),
-        "max_excursion_m": float(acc[_kernel.ACC_MAX_X]),
-        "max_velocity_m_s": float(acc[_kernel.ACC_MAX_V]),
-        "reactive_energy_net_J": e_r,
-        "reactive_energy_gross_J": float(acc[_kernel.ACC_E_REACTIVE_GROSS]),
-        "reactive_ratio": e_r / e_abs if e_abs > 0 else math.nan,
-        "energy_excitation_J": e_exc,
-        "energy_radiated_J": e_rad,
-        "energy_stored_change_J": stored,
-        "energy_balance_rel_error": residual / scale if scale > 0 else 0.0,
-    })
-    return m
+    omega = omega_out.copy()
+    omega[int(k_done):] = math.nan  # controller samples the run did not reach
+    return ClosedLoopResult(m, series, omega, t0 + dt_in * np.arange(n_ctrl))
 
 
 def _timeseries(ts, t_sim, fe_sim, omega, bp, sp, hold, n_done, t_obs, fe_true, fe_hat,

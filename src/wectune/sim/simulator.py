@@ -256,7 +256,7 @@ def simulate(fe, db, schedule: PTOSchedule, *, fmax_N: float | None = DEFAULT_FM
     ts = np.zeros((6, n_t if timeseries else 0))
     status, n_done, acc, state = _kernel.run(sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, fe_sim,
                                              bp, sp, dt, fmax, float(x_limit_m), ts)
-    metrics = _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule)
+    metrics = _schedule_metrics(status, n_done, acc, state, sysd, t_sim, schedule)
     series = None
     if timeseries:
         series = _timeseries(ts, t_sim, fe_sim, bp, sp, omega_sim, n_done)
@@ -337,8 +337,8 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
         sp_in, dt, fmax, float(x_limit_m))
     results = []
     for r, schedule in enumerate(schedules):
-        m = _metrics(int(status[r]), int(n_done[r]), acc[r], state[:, r], sysd, dt, n_t,
-                     force.t_sim_s, schedule)
+        m = _schedule_metrics(int(status[r]), int(n_done[r]), acc[r], state[:, r], sysd,
+                              force.t_sim_s, schedule)
         m["model_setup_s"] = setup_s / n_runs
         results.append(SimulationResult(m, None))
     elapsed = (time.perf_counter() - start - setup_s) / n_runs
@@ -394,17 +394,43 @@ _ENERGY_METRICS = ("energy_absorbed_J", "mean_power_W", "p2a", "max_force_N", "m
                    "energy_radiated_J", "energy_stored_change_J", "energy_balance_rel_error")
 
 
-def _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule) -> dict:
+def run_metrics(status: int, n_done: int, acc: np.ndarray, state: np.ndarray, sysd,
+                t_sim: np.ndarray, *, controller: str, n_clamped: int,
+                n_nonfinite: int) -> dict:
+    """The metrics of :data:`METRICS` from a kernel's status, accumulators and final state.
+
+    The one place the run's quantities are formed from what a step loop accumulated (the
+    open-loop kernels here and the closed loop's, :mod:`wectune.sim.closed_loop`).
+
+    Parameters
+    ----------
+    status, n_done : int
+        The kernel's status and the number of samples it reached.
+    acc : ndarray
+        Its accumulators (``_kernel.ACC_*``).
+    state : ndarray
+        The final state (x, v, radiation states).
+    sysd : DiscreteCummins
+        The discretised body (step, inertia, stiffness).
+    t_sim : ndarray
+        Times of the simulation samples, s.
+    controller : str
+        The PTO law that ran.
+    n_clamped, n_nonfinite : int
+        Tuning frequencies clamped to the grid, and how many of them were non-finite.
+    """
+    dt = sysd.dt_s
+    n_t = t_sim.size
     duration = dt * (n_t - 1)
     m: dict = {
         "status": "ok" if status == _kernel.STATUS_OK else "diverged",
         "diverged_at_s": math.nan if status == _kernel.STATUS_OK else float(t_sim[n_done - 1]),
-        "controller": schedule.controller,
+        "controller": controller,
         "dt_s": dt,
         "duration_s": duration,
         "n_steps": int(n_t - 1),
-        "n_clamped": int(schedule.n_clamped),
-        "n_nonfinite": int(schedule.n_nonfinite),
+        "n_clamped": int(n_clamped),
+        "n_nonfinite": int(n_nonfinite),
         "n_saturated_damping": int(acc[_kernel.ACC_N_SAT_DAMPING]),
         "n_saturated_spring": int(acc[_kernel.ACC_N_SAT_SPRING]),
     }
@@ -437,6 +463,11 @@ def _metrics(status, n_done, acc, state, sysd, dt, n_t, t_sim, schedule) -> dict
         "energy_balance_rel_error": residual / scale if scale > 0 else 0.0,
     })
     return m
+
+
+def _schedule_metrics(status, n_done, acc, state, sysd, t_sim, schedule) -> dict:
+    return run_metrics(status, n_done, acc, state, sysd, t_sim, controller=schedule.controller,
+                       n_clamped=schedule.n_clamped, n_nonfinite=schedule.n_nonfinite)
 
 
 def _timeseries(ts, t_sim, fe_sim, bp, sp, omega_sim, n_done) -> xr.Dataset:
