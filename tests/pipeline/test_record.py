@@ -29,13 +29,15 @@ EXPECTED_UNITS = {
     "force_omega_1": "rad/s", "wave_power_W_per_m": "W/m", "wave_spectrum": "m^2 s/rad",
     "force_spectrum": "N^2 s/rad", "record_fs_hz": "Hz", "record_n_samples": "1",
     "record_duration_s": "s", "record_mean_after_s": "s",
+    "observer_goodness_of_fit": "1", "observer_rms_error_N": "N",
     # coordinates
     "fmax_N": "N", "omega": "rad/s",
 }
 #: Text variables: no units.
 TEXT_VARS = {"status", "record_key", "record_status", "record_reason", "record_source",
              "record_label", "record_station", "record_start_time", "record_quality",
-             "record_stamp", "estimator", "estimator_method", "controller", "constraint",
+             "record_stamp", "estimator", "estimator_method", "estimator_information",
+             "controller", "constraint",
              "record"}
 
 

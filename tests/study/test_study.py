@@ -234,3 +234,61 @@ def test_records_option_takes_several_values(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "unexpected argument 'builtin:S1'" in err and "Traceback" not in err
     assert not (tmp_path / "other").exists()
+
+
+CAUSAL_TOML = """
+[records]
+specs = ["builtin:S1"]
+[[estimators]]
+name = "EKF"
+method = "ekf"
+[[estimators]]
+name = "EKF-observed"
+method = "ekf"
+information = "observed"
+[[estimators]]
+name = "FLL"
+method = "fll"
+[[estimators]]
+name = "FLL-observed"
+method = "fll"
+information = "observed"
+[[estimators]]
+name = "HHT-online"
+method = "hht-online"
+[[estimators]]
+name = "HHT-online-observed"
+method = "hht-online"
+information = "observed"
+[control]
+controllers = ["passive", "reactive"]
+[[constraints]]
+name = "500kN"
+fmax_N = 5e5
+[outputs]
+figures = false
+"""
+
+
+@pytest.mark.slow
+def test_hebrides_causal_penalty_is_reported(hebrides_dir, tmp_path):
+    """Observed vs known on real records, written to the report and its table: whatever the
+    sign (a finding, not a target), every method and controller has a finite penalty."""
+    import csv
+
+    from wectune.study.config import loads_config
+
+    records = [str(p) for p in sorted(hebrides_dir.glob("*.raw"))[:6]]
+    cfg = loads_config(CAUSAL_TOML, origin="causal.toml").with_records(records)
+    result = run_study(cfg, tmp_path / "out", jobs=2, progress=False, use_cache=False)
+    assert result.skipped == []
+    with open(result.paths["tables"]["causal_penalty.csv"]) as fh:
+        rows = list(csv.DictReader(fh))
+    assert {(r["method"], r["controller"]) for r in rows} == {
+        (m, c) for m in ("ekf", "fll", "hht-online") for c in ("passive", "reactive")}
+    for r in rows:
+        assert int(r["n_records"]) == 6
+        assert np.isfinite(float(r["penalty_mean"]))
+        assert float(r["penalty_min"]) <= float(r["penalty_mean"]) <= float(r["penalty_max"])
+    html = open(result.paths["report"]).read()
+    assert "id='causal'" in html and "HHT-online-observed" in html

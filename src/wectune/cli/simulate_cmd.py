@@ -7,11 +7,35 @@ from typing import List, Optional
 import typer
 
 from wectune.cli._common import (ESTIMATOR_HELP, MEAN_AFTER_HELP, PARAM_HELP, RECORD_HELP,
-                                 check_positive, print_json)
+                                 check_positive, fail, print_json)
 
 #: Keys printed first in the JSON output (then every other metric).
 _JSON_KEYS = ("cwr", "energy_absorbed_J", "mean_power_W", "wave_power_W_per_m", "p2a",
               "max_force_N", "max_excursion_m", "reactive_ratio", "status", "elapsed_s")
+
+
+def _observer(spec, sensor_noise: str | None, seed: int):
+    """The observer of ``--force-source observed`` (None for known)."""
+    from wectune.errors import ParameterError
+
+    if not spec.observed:
+        if sensor_noise is not None:
+            raise ParameterError("--sensor-noise needs --force-source observed")
+        return None
+    from wectune.observer import ObserverConfig
+
+    x_std, v_std = 0.0, 0.0
+    if sensor_noise is not None:
+        parts = sensor_noise.split(",")
+        try:
+            x_std, v_std = (float(p) for p in parts)
+        except ValueError:
+            raise ParameterError(f"--sensor-noise must be 'x_m,v_m_s' (two numbers), got "
+                                 f"{sensor_noise!r}") from None
+    try:
+        return ObserverConfig(x_noise_std_m=x_std, v_noise_std_m=v_std, seed=seed)
+    except ParameterError as exc:
+        raise ParameterError(f"--sensor-noise/--seed: {exc}") from None
 
 
 def case_payload(ds, spec) -> dict:
@@ -33,6 +57,7 @@ def case_payload(ds, spec) -> dict:
         "omega_hat_p95_rad_s": one["omega_hat_p95"].item(),
         "estimator_n_clamped": int(one["n_clamped_estimate"].item()),
         "mean_after_s": one["record_mean_after_s"].item(),
+        "force_source": spec.information,
     })
     if spec.is_constant:
         payload["omega_const_rad_s"] = one["omega_hat_mean"].item()
@@ -59,6 +84,14 @@ def _simulate(
     water_depth: Optional[float] = typer.Option(
         None, "--water-depth", help="Water depth for the wave power (and the CWR), m "
                                     "(default: deep water)."),
+    force_source: str = typer.Option(
+        "known", "--force-source", help="known: the estimator sees the excitation force of "
+        "the whole record (the reference study); observed: a Kalman observer estimates it "
+        "causally from the measured heave motion and the PTO force, in a closed loop."),
+    sensor_noise: Optional[str] = typer.Option(
+        None, "--sensor-noise", help="Observed: standard deviations of the measured position "
+                                     "and velocity, 'x_m,v_m_s' (default 0,0)."),
+    seed: int = typer.Option(0, "--seed", help="Observed: seed of the sensor noise."),
     hydro: Optional[Path] = typer.Option(None, "--hydro",
                                          help="Database netCDF (default: the shipped one)."),
     json_out: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
@@ -75,13 +108,15 @@ def _simulate(
                                   parse_fmax, parse_param, run_record)
 
     params = dict(parse_param(p) for p in (param or []))
-    spec = parse_estimator(estimator, params)
+    spec = parse_estimator(estimator, params, information=force_source,
+                           where="--estimator/--force-source")
     ctrl = parse_controller(controller)
     fmax_N = parse_fmax(fmax)
     check_positive("--dt", dt)
     check_positive("--water-depth", water_depth)
+    observer = _observer(spec, sensor_noise, seed)
     cases = CaseSet.single(spec, ctrl, fmax_N, dt_s=dt, mean_after_s=mean_after_s,
-                           water_depth_m=water_depth)
+                           water_depth_m=water_depth, observer=observer)
     from wectune.waves import load_record
 
     rec = load_record(record)
@@ -92,11 +127,17 @@ def _simulate(
     if timeseries is not None:
         from wectune.io import write_netcdf_atomic
 
-        ts = result.detail.isel(estimator=0)
+        ts = (result.series or {}).get(spec.name)
+        if ts is None:
+            fail(f"{record}: no time series: {payload['status']}")
         ts.attrs.update({"record": record, "estimator": spec.label, "controller": ctrl,
                          "fmax_N": "none" if fmax_N is None else fmax_N,
-                         "status": payload["status"]})
-        write_netcdf_atomic(ts.drop_vars("estimator"), timeseries)
+                         "status": payload["status"], "force_source": spec.information})
+        if not spec.observed:
+            ts.attrs["excitation_force_seen_by_the_estimator"] = (
+                "the true force of the whole record (excitation_force_N), as in the reference "
+                "study")
+        write_netcdf_atomic(ts, timeseries)
     if json_out:
         print_json(payload)
         return

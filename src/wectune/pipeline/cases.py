@@ -16,6 +16,13 @@ Controller
 Constraint
     The saturation ``fmax_N`` of the PTO force (passive control) or of each of its terms
     (reactive control), N; ``None`` for none.
+Information
+    What the estimator is given (an attribute of the estimator spec): ``known``, the
+    excitation force computed from the whole record (the reference study's setting), or
+    ``observed``, the force estimated causally from the measured motion by the observer of
+    the case set (:mod:`wectune.observer`), with the estimator and the PTO law in a closed loop
+    (:func:`wectune.sim.closed_loop.simulate_closed_loop`). Only causal estimators
+    (:data:`CAUSAL_METHODS`) can be observed.
 
 Names are case-insensitive on input and stored in lower case.
 """
@@ -41,6 +48,10 @@ CONSTANT_TARGETS = ("omega_p", "omega_e", "omega_1", "force_omega_e", "force_ome
 #: Short names of constant targets on the command line (``const:we``).
 CONSTANT_ALIASES = {"wp": "omega_p", "we": "omega_e", "w1": "omega_1",
                     "wefe": "force_omega_e", "w1fe": "force_omega_1"}
+#: What an estimator can be given: the force of the whole record, or its causal estimate.
+INFORMATION = ("known", "observed")
+#: Estimators whose output at t uses only their input up to t (they can run observed).
+CAUSAL_METHODS = ("ekf", "fll", "hht-online")
 #: Default estimates left out of the mean estimated frequency, s (the study's and the CLI's).
 DEFAULT_MEAN_AFTER_S = 60.0
 
@@ -63,6 +74,8 @@ class EstimatorSpec:
         ``value_rad_s`` is given.
     value_rad_s : float or None
         For ``constant``: a fixed frequency, rad/s.
+    information : str
+        ``"known"`` or ``"observed"`` (see the module docstring).
     """
 
     name: str
@@ -70,6 +83,12 @@ class EstimatorSpec:
     params: dict = field(default_factory=dict)
     at: str | None = None
     value_rad_s: float | None = None
+    information: str = "known"
+
+    @property
+    def observed(self) -> bool:
+        """True when the estimator runs on the observer's estimate, in the closed loop."""
+        return self.information == "observed"
 
     @property
     def is_constant(self) -> bool:
@@ -81,7 +100,7 @@ class EstimatorSpec:
         """The spec written as on the command line (``fll``, ``const:omega_e``, ``const:0.6``)."""
         if self.is_constant:
             return f"const:{self.at}" if self.at is not None else f"const:{self.value_rad_s:g}"
-        return self.method
+        return self.method + ("@observed" if self.observed else "")
 
 
 @dataclass(frozen=True)
@@ -111,7 +130,7 @@ class CaseError(ParameterError):
 
 def estimator_spec(method: str, *, name: str | None = None, params: dict | None = None,
                    at: str | None = None, value_rad_s: float | None = None,
-                   where: str = "estimator") -> EstimatorSpec:
+                   information: str = "known", where: str = "estimator") -> EstimatorSpec:
     """A validated :class:`EstimatorSpec`.
 
     Parameters
@@ -124,6 +143,8 @@ def estimator_spec(method: str, *, name: str | None = None, params: dict | None 
         Estimator parameters; each is checked by building the estimator once.
     at, value_rad_s
         For a constant tuning: exactly one of them.
+    information : {"known", "observed"}
+        What the estimator is given; ``observed`` needs a causal estimator.
     where : str
         How the caller names this entry in errors (``--estimator``, ``estimators[2]``).
 
@@ -137,6 +158,13 @@ def estimator_spec(method: str, *, name: str | None = None, params: dict | None 
     if key not in ESTIMATION_METHODS:
         raise CaseError(where, "method", f"must be one of {', '.join(ESTIMATION_METHODS)}, "
                                          f"got {method!r}")
+    info = str(information).strip().lower()
+    if info not in INFORMATION:
+        raise CaseError(where, "information", f"must be one of {', '.join(INFORMATION)}, got "
+                                              f"{information!r}")
+    if info == "observed" and key not in CAUSAL_METHODS:
+        raise CaseError(where, "information", f"{key!r} cannot run observed: it is not causal "
+                                              f"(causal estimators: {', '.join(CAUSAL_METHODS)})")
     if key == CONSTANT_METHOD:
         if params:
             raise CaseError(where, "params", "a constant tuning takes no estimator parameters "
@@ -161,7 +189,8 @@ def estimator_spec(method: str, *, name: str | None = None, params: dict | None 
         raise CaseError(where, "at" if at is not None else "value_rad_s",
                         f"only a 'constant' tuning takes this key, not {key!r}")
     check_estimator_params(key, params, where)
-    return EstimatorSpec(name or key.upper(), key, params)
+    default_name = key.upper() + ("-observed" if info == "observed" else "")
+    return EstimatorSpec(name or default_name, key, params, information=info)
 
 
 def check_estimator_params(method: str, params: dict, where: str) -> None:
@@ -174,7 +203,7 @@ def check_estimator_params(method: str, params: dict, where: str) -> None:
         raise CaseError(where, "params", str(exc)) from None
 
 
-def parse_estimator(text: str, params: dict | None = None, *,
+def parse_estimator(text: str, params: dict | None = None, *, information: str = "known",
                     where: str = "--estimator") -> EstimatorSpec:
     """An estimator spec from its command-line form.
 
@@ -196,11 +225,12 @@ def parse_estimator(text: str, params: dict | None = None, *,
             try:
                 value = float(target)
             except ValueError:
-                return estimator_spec(CONSTANT_METHOD, params=params, at=target, where=where)
+                return estimator_spec(CONSTANT_METHOD, params=params, at=target,
+                                      information=information, where=where)
             return estimator_spec(CONSTANT_METHOD, params=params, value_rad_s=value,
-                                  where=where)
+                                  information=information, where=where)
     if low in ESTIMATOR_NAMES:
-        return estimator_spec(low, params=params, where=where)
+        return estimator_spec(low, params=params, information=information, where=where)
     raise ParameterError(f"{where} must be one of {', '.join(ESTIMATOR_NAMES)}, const:wp, "
                          f"const:we, const:w1, const:<statistic> or const:<rad/s>, got {text!r}")
 
@@ -277,6 +307,10 @@ class CaseSet:
         the record).
     water_depth_m : float or None
         Water depth for the wave power (and so the CWR), m; None: deep water.
+    observer : ObserverConfig or None
+        The excitation-force observer of the observed estimators
+        (:class:`wectune.observer.ObserverConfig`; its defaults when there are observed
+        estimators and none is given; None when there are none).
     """
 
     estimators: tuple[EstimatorSpec, ...]
@@ -285,8 +319,19 @@ class CaseSet:
     dt_s: float = DEFAULT_DT_S
     mean_after_s: float = DEFAULT_MEAN_AFTER_S
     water_depth_m: float | None = None
+    observer: Any = None
 
     def __post_init__(self) -> None:
+        if any(e.observed for e in self.estimators):
+            from wectune.observer import ObserverConfig
+
+            if self.observer is None:
+                object.__setattr__(self, "observer", ObserverConfig())
+            elif not isinstance(self.observer, ObserverConfig):
+                raise ParameterError(f"observer must be an ObserverConfig, got "
+                                     f"{type(self.observer).__name__}")
+        else:
+            object.__setattr__(self, "observer", None)
         for name, items in (("estimators", self.estimators), ("controllers", self.controllers),
                             ("constraints", self.constraints)):
             if not items:
@@ -308,11 +353,11 @@ class CaseSet:
     @classmethod
     def single(cls, estimator: EstimatorSpec, controller: str, fmax_N: float | None, *,
                dt_s: float = DEFAULT_DT_S, mean_after_s: float = DEFAULT_MEAN_AFTER_S,
-               water_depth_m: float | None = None) -> "CaseSet":
+               water_depth_m: float | None = None, observer=None) -> "CaseSet":
         """One case (what ``wectune simulate`` runs)."""
         return cls((estimator,), (parse_controller(controller),),
                    (ConstraintSpec(constraint_name(fmax_N), fmax_N),), dt_s=dt_s,
-                   mean_after_s=mean_after_s, water_depth_m=water_depth_m)
+                   mean_after_s=mean_after_s, water_depth_m=water_depth_m, observer=observer)
 
     def cases(self) -> Iterable[tuple[EstimatorSpec, str, ConstraintSpec]]:
         """Every combination, estimator-major (the order of the dataset's dimensions)."""

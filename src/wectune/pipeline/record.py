@@ -50,12 +50,17 @@ class RecordResult:
     estimates : dict or None
         Estimator name -> the estimator's output Dataset (tracking estimators) or the
         constant frequency (rad/s), when asked for.
+    series : dict or None
+        With ``timeseries``: estimator name -> the full time series of its first controller
+        and constraint (:func:`wectune.sim.simulate`'s, or for an observed estimator the
+        closed loop's, with the true and the estimated excitation force).
     """
 
     label: str
     dataset: xr.Dataset
     detail: xr.Dataset | None = None
     estimates: dict | None = None
+    series: dict | None = None
 
 
 def default_label(source: str) -> str:
@@ -246,9 +251,9 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
     detail : bool
         Also return the time series the figures need (:attr:`RecordResult.detail`).
     timeseries : bool
-        Keep the full time series of every case (``detail`` then holds them for the first
-        controller and constraint of each estimator; meant for single cases, as
-        ``wectune simulate --timeseries`` runs).
+        Keep the full time series of the first controller and constraint of each estimator
+        (:attr:`RecordResult.series`; meant for single cases, as ``wectune simulate
+        --timeseries`` runs).
     keep_estimates : bool
         Also return each estimator's output (:attr:`RecordResult.estimates`).
 
@@ -275,7 +280,7 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
     fe = record_force(record, context)
     after = mean_after(cases.mean_after_s, record)
     estimates = {e.name: estimate(e, fe, record.dt_s, stats, after)
-                 for e in cases.estimators}
+                 for e in cases.estimators if not e.observed}
     ts_case = _detail_case(cases) if detail else None
     if timeseries:
         ts_case = (cases.controllers[0], cases.constraints[0].name)
@@ -288,6 +293,10 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
     series: dict[str, xr.Dataset] = {}
     batch: list[tuple[tuple, Any, float | None]] = []
     for e in cases.estimators:
+        if e.observed:
+            estimates[e.name] = _observed_runs(e, cases, context, fe, after, ts_case,
+                                               metrics, series)
+            continue
         est = estimates[e.name]
         for c in cases.controllers:
             if est.error is not None:
@@ -304,6 +313,7 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
                 else:
                     metrics[(e.name, c, k.name)] = {}  # keeps the cases' order
                     batch.append(((e.name, c, k.name), gains, k.fmax_N))
+    estimates = {e.name: estimates[e.name] for e in cases.estimators}  # the cases' order
     results = simulate_many(force, db, [(g, f) for _, g, f in batch], rss=rss)
     for (case, _, _), res in zip(batch, results):
         metrics[case] = res.metrics
@@ -315,12 +325,48 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
 
     ds = record_dataset(cases, metrics, estimates, stats, spectra)
     ds = with_record_identity(ds, record, label=label, mean_after_s=after)
-    out_detail = None
-    if detail or timeseries:
-        out_detail = _detail_dataset(cases, estimates, series, fe, ts_case,
-                                     full=timeseries)
+    out_detail = _detail_dataset(cases, estimates, series, fe, ts_case) if detail else None
     kept = {n: est.omega for n, est in estimates.items()} if keep_estimates else None
-    return RecordResult(label=label, dataset=ds, detail=out_detail, estimates=kept)
+    return RecordResult(label=label, dataset=ds, detail=out_detail, estimates=kept,
+                        series=series if timeseries else None)
+
+
+def _observed_runs(spec: EstimatorSpec, cases: CaseSet, context: Context, fe: xr.DataArray,
+                   after: float, ts_case, metrics: dict, series: dict) -> Estimate:
+    """The closed-loop runs of an observed estimator, one per controller × constraint.
+
+    The loop feeds back: what the estimator sees depends on the PTO, so its estimate differs
+    from case to case. The estimator's statistics are those of its run under the first
+    controller and constraint of the case set.
+    """
+    from wectune.estimators import summarise
+    from wectune.sim.closed_loop import simulate_closed_loop
+
+    first = None
+    for c in cases.controllers:
+        for k in cases.constraints:
+            want_ts = ts_case == (c, k.name)
+            try:
+                res = simulate_closed_loop(fe, context.db, context.rss,
+                                           (spec.method, dict(spec.params)), c, k.fmax_N,
+                                           cases.observer, dt_s=cases.dt_s,
+                                           timeseries=want_ts)
+            except (DataError, ParameterError) as exc:
+                metrics[(spec.name, c, k.name)] = {"status": f"closed loop failed: {exc}"}
+                continue
+            metrics[(spec.name, c, k.name)] = res.metrics
+            if want_ts and res.timeseries is not None:
+                series[spec.name] = res.timeseries
+            if first is None:
+                first = res
+    if first is None or not np.all(np.isfinite(first.omega_hat_rad_s)):
+        return Estimate(math.nan, _nan_stats(), "closed loop failed (no finite estimate)")
+    s = summarise(first.omega_hat_rad_s, first.time_controller_s, after)
+    omega = xr.Dataset({"omega_rad_s": ("time", first.omega_hat_rad_s, {"units": "rad/s"})},
+                       coords={"time": ("time", first.time_controller_s, {"units": "s"})})
+    return Estimate(omega, {"omega_hat_mean": s["mean"], "omega_hat_p05": s["p05"],
+                            "omega_hat_p95": s["p95"],
+                            "n_clamped": int(first.metrics.get("n_clamped", 0))}, summary=s)
 
 
 def record_dataset(cases: CaseSet, metrics: dict, estimates: dict, stats: dict,
@@ -364,6 +410,7 @@ def record_dataset(cases: CaseSet, metrics: dict, estimates: dict, stats: dict,
     coords = {
         "estimator": ("estimator", est_names),
         "estimator_method": ("estimator", [e.method for e in cases.estimators]),
+        "estimator_information": ("estimator", [e.information for e in cases.estimators]),
         "controller": ("controller", ctrls),
         "constraint": ("constraint", cons),
         "fmax_N": ("constraint", fmax, {"units": "N", "long_name": "PTO force limit (NaN: none)"}),
@@ -407,8 +454,8 @@ def with_record_identity(ds: xr.Dataset, record, *, label: str,
     return ds.assign(new)
 
 
-def _detail_dataset(cases: CaseSet, estimates: dict, series: dict, fe: xr.DataArray, case,
-                    *, full: bool = False) -> xr.Dataset:
+def _detail_dataset(cases: CaseSet, estimates: dict, series: dict, fe: xr.DataArray,
+                    case) -> xr.Dataset:
     time_s = fe["time"].values
     names = [e.name for e in cases.estimators]
     omega = np.full((len(names), time_s.size), np.nan)
@@ -418,7 +465,7 @@ def _detail_dataset(cases: CaseSet, estimates: dict, series: dict, fe: xr.DataAr
         if est.error is not None:
             continue
         if isinstance(est.omega, xr.Dataset):
-            omega[i] = est.omega["omega_rad_s"].values
+            omega[i] = est.omega["omega_rad_s"].values  # the observed ones too: same grid
             if e.method == "hht" and hht is None and "amplitude" in est.omega:
                 hht = est.omega
         else:
@@ -433,14 +480,10 @@ def _detail_dataset(cases: CaseSet, estimates: dict, series: dict, fe: xr.DataAr
         ds["hht_amplitude"] = ("time", hht["amplitude"].values, {"units": "N"})
     if series:
         t_sim = max((s["time"].values for s in series.values()), key=len)
-        if full:
-            wanted = [(str(v), str(v), series[next(iter(series))][v].attrs.get("units", ""))
-                      for v in series[next(iter(series))].data_vars]
-        else:
-            wanted = [("excitation_force_N", "excitation_force_N", "N"),
-                      ("position_m", "position_m", "m"), ("pto_force_N", "pto_force_N", "N"),
-                      ("energy_absorbed_J", "energy_absorbed_cum_J", "J"),
-                      ("reactive_energy_J", "energy_reactive_cum_J", "J")]
+        wanted = [("excitation_force_N", "excitation_force_N", "N"),
+                  ("position_m", "position_m", "m"), ("pto_force_N", "pto_force_N", "N"),
+                  ("energy_absorbed_J", "energy_absorbed_cum_J", "J"),
+                  ("reactive_energy_J", "energy_reactive_cum_J", "J")]
         for src, dst, units in wanted:
             arr = np.full((len(names), t_sim.size), np.nan)
             for i, n in enumerate(names):

@@ -65,18 +65,27 @@ RECORD_VARS = {
 #: Metrics whose values vary from run to run (wall-clock timings): comparisons of results
 #: (determinism, resumed sweeps, identical drivers) leave them out.
 TIMING_METRICS = ("elapsed_s", "model_setup_s")
-#: Variables that are NaN by definition in a run that went well.
-NAN_WHEN_OK = {"diverged_at_s"}
+#: Variables that are NaN by definition in a run that went well (the observer's figures of a
+#: run with the known force).
+NAN_WHEN_OK = {"diverged_at_s", "observer_goodness_of_fit", "observer_rms_error_N"}
 #: Metrics the summaries and the tables show first.
 KEY_METRICS = ("cwr", "energy_absorbed_J", "mean_power_W", "p2a", "max_force_N",
                "max_excursion_m", "reactive_ratio")
+
+
+#: Metrics of an observed run (NaN for the known-force runs).
+OBSERVER_METRICS = {
+    "observer_goodness_of_fit": ("1", "observer: 1 - ||fe_hat - fe|| / ||fe - mean(fe)|| after "
+                                      "its transient"),
+    "observer_rms_error_N": ("N", "observer: RMS error of the estimated excitation force"),
+}
 
 
 def run_metrics() -> dict[str, tuple[str, str]]:
     """Every metric of a run (estimator × controller × constraint): name -> (units, text)."""
     from wectune.sim import METRICS
 
-    return {"cwr": CWR, **METRICS}
+    return {"cwr": CWR, **METRICS, **OBSERVER_METRICS}
 
 
 def variable_units() -> dict[str, str]:

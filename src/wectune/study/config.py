@@ -101,6 +101,9 @@ class StudyConfig:
         Estimates before this time are left out of the mean estimated frequency, s.
     water_depth_m : float or None
         Water depth for the wave power Pζ (and so the CWR), m; None: deep water.
+    observer : ObserverConfig or None
+        The ``[observer]`` table: the excitation-force observer of the estimators with
+        ``information = "observed"`` (its defaults when absent).
     records, estimators, controllers, constraints, outputs
         The study's axes and outputs.
     source : str
@@ -119,6 +122,7 @@ class StudyConfig:
     outputs: OutputsSpec
     source: str = "default"
     water_depth_m: float | None = None
+    observer: Any = None
 
     def to_dict(self) -> dict:
         """Plain-data form (JSON-able; ``fmax_N`` None for unconstrained)."""
@@ -143,7 +147,8 @@ class StudyConfig:
     def cases(self) -> CaseSet:
         """The part of the configuration that determines a record's numbers."""
         return CaseSet(self.estimators, self.controllers, self.constraints, dt_s=self.dt_s,
-                       mean_after_s=self.mean_after_s, water_depth_m=self.water_depth_m)
+                       mean_after_s=self.mean_after_s, water_depth_m=self.water_depth_m,
+                       observer=self.observer)
 
     @property
     def context_spec(self):
@@ -318,10 +323,12 @@ def _parse_estimators(items, origin: str) -> tuple[EstimatorSpec, ...]:
         params = dict(c.get("params", dict, {}))
         at = c.get("at", str, None)
         value = c.get("value_rad_s", float, None)
+        information = c.get("information", str, "known")
         c.finish()
         try:
             out.append(estimator_spec(method, name=name, params=params, at=at,
-                                      value_rad_s=value, where=c.where))
+                                      value_rad_s=value, information=information,
+                                      where=c.where))
         except CaseError as exc:
             raise ConfigError(f"{origin}: key '{exc.key}': {exc.problem}") from None
     _unique([e.name for e in out], "estimators", "name", origin)
@@ -364,6 +371,28 @@ def _parse_constraints(items, origin: str) -> tuple[ConstraintSpec, ...]:
     return tuple(out)
 
 
+def _parse_observer(table: dict | None, origin: str):
+    """The ``[observer]`` table: the fields of :class:`wectune.observer.ObserverConfig`."""
+    if table is None:
+        return None
+    import dataclasses as dc
+
+    from wectune.observer import ObserverConfig
+
+    fields = {f.name for f in dc.fields(ObserverConfig)}
+    for key in table:
+        if key not in fields:
+            raise ConfigError(f"{origin}: key 'observer.{key}': unknown key (known keys here: "
+                              f"{', '.join(sorted(fields))})")
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in table.items()}
+    try:
+        return ObserverConfig(**values)
+    except (ParameterError, TypeError, ValueError) as exc:
+        message = str(exc).removeprefix("observer: ")
+        key = next((k for k in values if k in message), next(iter(values), ""))
+        raise ConfigError(f"{origin}: key 'observer.{key}': {message}") from None
+
+
 def _parse_outputs(table: dict, origin: str) -> OutputsSpec:
     c = _Checker(table, "outputs", origin)
     window = c.get("timeseries_window_s", list, [600.0, 120.0])
@@ -399,7 +428,8 @@ def _unique(names: list[str], key: str, sub: str | None, origin: str) -> None:
 # ---------------------------------------------------------------------------------------------
 # public API
 
-_TOP_LEVEL = ("study", "records", "estimators", "control", "constraints", "outputs")
+_TOP_LEVEL = ("study", "records", "estimators", "control", "constraints", "observer",
+              "outputs")
 
 
 def parse_config(data: dict, origin: str = "configuration",
@@ -424,7 +454,7 @@ def parse_config(data: dict, origin: str = "configuration",
     if unknown:
         raise ConfigError(f"{origin}: key '{unknown[0]}': unknown section (known: "
                           f"{', '.join(_TOP_LEVEL)})")
-    for section in ("study", "records", "control", "outputs"):
+    for section in ("study", "records", "control", "observer", "outputs"):
         if section in data and not isinstance(data[section], dict):
             raise ConfigError(f"{origin}: key '{section}': must be a table ([{section}])")
     for section in ("records", "estimators", "constraints"):
@@ -441,6 +471,7 @@ def parse_config(data: dict, origin: str = "configuration",
         controllers=_parse_control(data.get("control", {}), origin),
         constraints=_parse_constraints(data["constraints"], origin),
         outputs=_parse_outputs(data.get("outputs", {}), origin),
+        observer=_parse_observer(data.get("observer"), origin),
         source=origin,
     )
 

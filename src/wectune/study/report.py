@@ -118,6 +118,22 @@ def _performance_tables(ds: xr.Dataset) -> str:
     return "".join(parts)
 
 
+def _causal_section(ds: xr.Dataset) -> str:
+    """The causal penalty of each method run both with the known and the observed force."""
+    from wectune.study.results import causal_pairs, table_causal_penalty
+
+    if not causal_pairs(ds):
+        return ""
+    return ("<h2 id='causal'>Causal control: the force observed from the motion vs known</h2>"
+            "<p class='small'>known: the estimator sees the excitation force computed from the "
+            "whole record (the reference study's setting, not available on a device); "
+            "observed: a Kalman observer estimates the force from the measured heave motion "
+            "and the PTO force, and the estimator and the PTO law run with it in a causal "
+            "closed loop. Penalty = 1 − E_observed / E_known (positive: the causal loop "
+            "absorbs less); ranks by mean CWR within each information (1 = best).</p>"
+            + _table(table_causal_penalty(ds), 3))
+
+
 def _status_notes(ds: xr.Dataset) -> str:
     bad = ds["status"].where(ds["status"] != "ok", drop=True)
     if bad.size == 0:
@@ -174,6 +190,7 @@ def render_report(ds: xr.Dataset, claims: list[Claim], figures: dict[str, str],
         "<h2>Performance per combination</h2>",
         "<p class='small'>CWR = P̄/(2 r Pζ); p2a = max|p|/P̄ (PTO rating); reactive_ratio = "
         "P̄r/P̄ with the net reactive energy.</p>", _performance_tables(ds),
+        _causal_section(ds),
         "<h2>Figures</h2>", "".join(_figure_html(k, p) for k, p in figures.items()),
         "<h2>Runs without valid numbers</h2>", _status_notes(ds),
     ]

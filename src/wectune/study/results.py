@@ -139,10 +139,75 @@ def table_metrics(ds: xr.Dataset) -> list[list[str]]:
     return rows
 
 
+def causal_pairs(ds: xr.Dataset) -> list[tuple[str, str]]:
+    """(known, observed) estimator labels of the same method and parameters."""
+    if "estimator_information" not in ds.coords:
+        return []
+    info = [str(v) for v in ds["estimator_information"].values]
+    method = [str(v) for v in ds["estimator_method"].values]
+    names = [str(v) for v in ds["estimator"].values]
+    pairs = []
+    for j, name in enumerate(names):
+        if info[j] != "observed":
+            continue
+        known = [names[i] for i in range(len(names))
+                 if info[i] == "known" and method[i] == method[j]]
+        if known:
+            pairs.append((known[0], name))
+    return pairs
+
+
+def table_causal_penalty(ds: xr.Dataset) -> list[list[str]]:
+    """The causal penalty: each method with the force observed from the motion against the
+    same method given the force of the whole record, per controller and constraint.
+
+    Penalty = 1 − E_observed / E_known of the absorbed energy (positive: the causal loop
+    absorbs less), over the records where both runs are ok: mean, min, max; with the mean
+    CWR of each and the ranking of the methods under each information.
+    """
+    header = ["controller", "constraint", "method", "known", "observed", "n_records",
+              "cwr_known_mean", "cwr_observed_mean", "penalty_mean", "penalty_min",
+              "penalty_max", "rank_known", "rank_observed"]
+    rows = [header]
+    pairs = causal_pairs(ds)
+    for c in ds["controller"].values:
+        for k in ds["constraint"].values:
+            block = []
+            for known, observed in pairs:
+                sel = dict(controller=c, constraint=k)
+                ek = ds["energy_absorbed_J"].sel(estimator=known, **sel).values
+                eo = ds["energy_absorbed_J"].sel(estimator=observed, **sel).values
+                ok = ((ds["status"].sel(estimator=known, **sel).values == "ok")
+                      & (ds["status"].sel(estimator=observed, **sel).values == "ok")
+                      & np.isfinite(ek) & np.isfinite(eo) & (ek > 0))
+                pen = 1.0 - eo[ok] / ek[ok]
+                cwr_k = ds["cwr"].sel(estimator=known, **sel).values[ok]
+                cwr_o = ds["cwr"].sel(estimator=observed, **sel).values[ok]
+                method = str(ds["estimator_method"].sel(estimator=known).values)
+                block.append([str(c), str(k), method, known, observed, int(ok.sum()),
+                              _mean(cwr_k), _mean(cwr_o), _mean(pen),
+                              float(pen.min()) if pen.size else math.nan,
+                              float(pen.max()) if pen.size else math.nan])
+            for col in (6, 7):  # rank by mean CWR, 1 = best
+                order = sorted(range(len(block)), key=lambda i: -np.nan_to_num(
+                    block[i][col], nan=-np.inf))
+                for rank, i in enumerate(order, 1):
+                    block[i].append(rank)
+            rows.extend([r[:6] + [_fmt(v, 4) for v in r[6:11]] + [str(r[11]), str(r[12])]
+                         for r in block])
+    return rows
+
+
+def _mean(values: np.ndarray) -> float:
+    values = np.asarray(values, dtype=float)
+    return float(values.mean()) if values.size else math.nan
+
+
 TABLES = {
     "table1_sea_states.csv": table_sea_states,
     "table2_frequencies.csv": table_frequencies,
     "metrics.csv": table_metrics,
+    "causal_penalty.csv": table_causal_penalty,
 }
 
 
@@ -153,6 +218,8 @@ def write_tables(ds: xr.Dataset, folder) -> dict[str, str]:
     folder = Path(folder)
     paths = {}
     for name, build in TABLES.items():
+        if name == "causal_penalty.csv" and not causal_pairs(ds):
+            continue  # no method both known and observed in this run
         path = folder / name
         write_text_atomic(path, _csv(build(ds)))
         paths[name] = str(path)
