@@ -84,10 +84,10 @@ def replay_open_loop(fe, fp, db, *, rss=None, dt_s: float = 0.1,
     phi, g0, g1 = sysd.phi, sysd.g0, sysd.g1
     g_in = phi @ g1 + g0
     n = u.size
-    w0 = np.zeros(g0.size)
+    w0 = -g1 * u[0]               # s[0] = w[0] + Γ1 u[0] = 0: at rest
     if periodic:
         # The input is periodic (u[n] = u[0]): w0 = (I − Φⁿ)⁻¹ w_n(from rest).
-        w_rest, _ = _run(phi, g_in, g1, u, w0)
+        w_rest, _ = _run(phi, g_in, g1, u, np.zeros(g0.size))
         w0 = np.linalg.solve(np.eye(g0.size) - np.linalg.matrix_power(phi, n), w_rest[-1])
     _, s = _run(phi, g_in, g1, u, w0)
     x, v = s[:, 0], s[:, 1]
