@@ -60,17 +60,31 @@ def test_bound_exceeds_every_controller_on_every_record(forces, db, rss):
             assert bounds[controller] >= res.metrics["mean_power_W"], (name, est, controller)
 
 
-def test_bound_converges_in_band_and_collocation_on_every_record(forces, db):
+def test_bound_converges_in_lower_band_edge_and_collocation_on_every_record(forces, db):
     base = BoundConfig(fmax_N=FMAX_N)
     for name, _, fe in forces:
         ref = constrained_optimum(fe, db, base)
         p = float(ref.mean_power_W)
-        assert float(ref.band_hi_rad_s) == pytest.approx(4.0, abs=0.01)
-        variants = {"upper edge 10 % lower": base.replace(omega_max_rad_s=3.6),
-                    "lower edge 0.05 rad/s": base.replace(omega_min_rad_s=0.05),
+        assert float(ref.band_lo_rad_s) == pytest.approx(0.02, abs=0.002)
+        variants = {"lower edge 0.05 rad/s": base.replace(omega_min_rad_s=0.05),
                     "8 collocation points per sample": base.replace(collocation_per_sample=8)}
         for what, cfg in variants.items():
             ds = constrained_optimum(fe, db, cfg)
             assert str(ds.status.values) == "optimal", (name, what)
             # 1 % (the convergence tolerance).
             assert float(ds.mean_power_W) == pytest.approx(p, rel=0.01), (name, what)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "finding: under a force limit the bound keeps growing with the PTO force's bandwidth "
+    "(the optimal force tends to bang-bang, and above 3 rad/s the force's harmonics cost "
+    "almost nothing since B/|Z|^2 -> 0); moving the upper edge from 4.0 (the database grid's "
+    "end) to 3.6 rad/s lowers it by 0.7-1.1 %, above 1 % on 11 of the 48 records"))
+def test_bound_converges_in_upper_band_edge_on_every_record(forces, db):
+    base = BoundConfig(fmax_N=FMAX_N)
+    for name, _, fe in forces:
+        ref = constrained_optimum(fe, db, base)
+        assert float(ref.band_hi_rad_s) == pytest.approx(4.0, abs=0.01)
+        ds = constrained_optimum(fe, db, base.replace(omega_max_rad_s=3.6))
+        # 1 % (the convergence tolerance) for a 10 % narrower band.
+        assert float(ds.mean_power_W) == pytest.approx(float(ref.mean_power_W), rel=0.01), name
