@@ -1,7 +1,6 @@
 """The discretisation: agreement with a general QP solver, collocation density, windows, band."""
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from wectune.bound import BoundConfig, constrained_optimum, replay_open_loop
