@@ -40,6 +40,8 @@ fmax_N = "none"
 [[constraints]]
 name = "500kN"
 fmax_N = 500000.0
+[bound]
+sets = ["force"]
 [outputs]
 figures = false
 report = false

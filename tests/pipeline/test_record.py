@@ -30,6 +30,12 @@ EXPECTED_UNITS = {
     "force_spectrum": "N^2 s/rad", "record_fs_hz": "Hz", "record_n_samples": "1",
     "record_duration_s": "s", "record_mean_after_s": "s",
     "observer_goodness_of_fit": "1", "observer_rms_error_N": "N",
+    "stroke_limit_m": "m", "stroke_exceedance_fraction": "1",
+    "bound_mean_power_W": "W", "bound_fmax_N": "N", "bound_xmax_m": "m",
+    "bound_max_force_N": "N", "bound_max_excursion_m": "m", "bound_duality_gap_rel": "1",
+    "bound_max_violation_rel": "1", "bound_unconstrained_power_W": "W",
+    "bound_band_lo_rad_s": "rad/s", "bound_band_hi_rad_s": "rad/s", "bound_n_frequencies": "1",
+    "bound_solve_s": "s", "bound_cwr": "1", "fraction_of_bound": "1",
     # coordinates
     "fmax_N": "N", "omega": "rad/s",
 }
@@ -37,7 +43,7 @@ EXPECTED_UNITS = {
 TEXT_VARS = {"status", "record_key", "record_status", "record_reason", "record_source",
              "record_label", "record_station", "record_start_time", "record_quality",
              "record_stamp", "estimator", "estimator_method", "estimator_information",
-             "controller", "constraint",
+             "controller", "constraint", "bound_status", "bound_set",
              "record"}
 
 

@@ -105,13 +105,13 @@ def test_kernel_batch_matches_single_kernel_state(db, rss, sea):
     fmax = np.array([math.inf, 2e5, 5e4])
     status, n_done, acc, state = _kernel.run_batch(
         sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, force.fe_sim_N, force.hold_index, bp_in,
-        sp_in, force.dt_s, fmax, 1e3)
+        sp_in, force.dt_s, fmax, 1e3, 1.0)
     for r in range(3):
         bp = np.ascontiguousarray(bp_in[force.hold_index, r])
         sp = np.ascontiguousarray(sp_in[force.hold_index, r])
         s1, n1, acc1, state1 = _kernel.run(sysd.phi, sysd.g0, sysd.g1, sysd.c_rad,
                                            force.fe_sim_N, bp, sp, force.dt_s, fmax[r], 1e3,
-                                           np.zeros((6, 0)))
+                                           1.0, np.zeros((6, 0)))
         assert (s1, n1) == (status[r], n_done[r])
         assert np.array_equal(acc1, acc[r]) and np.array_equal(state1, state[:, r])
 

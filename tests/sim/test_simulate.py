@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import xarray as xr
 import pytest
 
 from wectune.control import PTOSchedule, pto_gains
@@ -182,3 +183,28 @@ def test_every_numeric_metric_is_described_in_METRICS(db, rss):
         assert isinstance(units, str) and units, name
         assert isinstance(description, str) and description, name
     assert METRICS["max_velocity_m_s"][0] == "m/s"
+
+
+def test_stroke_exceedance_is_the_share_of_samples_beyond_the_limit(db, rss):
+    """The kernel's count against the time series: the fraction of steps with |x| above the
+    limit (default: the body's draught), the same in the batched kernel."""
+    from wectune.sim import simulate_many
+
+    t = np.arange(0, 600, 1 / 1.28)
+    fe = xr.DataArray(6e5 * np.cos(0.8 * t), dims="time", coords={"time": t})
+    gains = pto_gains("reactive", 0.8, db)
+    res = simulate(fe, db, gains, fmax_N=None, rss=rss, timeseries=True)
+    m = res.metrics
+    assert m["stroke_limit_m"] == db.draught_m == 4.0
+    x = res.timeseries["position_m"].values
+    expected = np.count_nonzero(np.abs(x[1:]) > 4.0) / (x.size - 1)
+    assert 0 < expected < 1  # the case exercises the count
+    assert m["stroke_exceedance_fraction"] == expected
+    two = simulate(fe, db, gains, fmax_N=None, rss=rss, stroke_limit_m=2.0).metrics
+    assert two["stroke_limit_m"] == 2.0
+    assert two["stroke_exceedance_fraction"] == np.count_nonzero(np.abs(x[1:]) > 2.0) / (
+        x.size - 1)
+    batch = simulate_many(fe, db, [(gains, None)], rss=rss, stroke_limit_m=2.0)[0].metrics
+    assert batch["stroke_exceedance_fraction"] == two["stroke_exceedance_fraction"]
+    with pytest.raises(ParameterError, match="stroke_limit_m"):
+        simulate(fe, db, gains, rss=rss, stroke_limit_m=-1.0)

@@ -80,3 +80,27 @@ def synthetic_record(cfg, label: str, *, hht_gain: float | None = None,
     return ds
 
 
+
+
+def with_bound(ds):
+    """A synthetic study with a constrained optimum per case: twice the best method's mean
+    power (so every fraction is 0.5 at best), solved."""
+    import xarray as xr
+
+    ds = ds.assign_coords(bound_set=("bound_set", ["force"]))
+    best = ds["mean_power_W"].max("estimator")
+    power = (2.0 * best).expand_dims(bound_set=["force"], axis=-1)
+    fmax = ds["fmax_N"] * xr.DataArray([1.0, 2.0], dims="controller",
+                                        coords={"controller": ["passive", "reactive"]})
+    shape = power.shape
+    ds["bound_mean_power_W"] = power.assign_attrs(units="W")
+    ds["bound_cwr"] = (power / (10.0 * ds["wave_power_W_per_m"])).assign_attrs(units="1")
+    ds["bound_fmax_N"] = fmax.expand_dims(bound_set=["force"]).broadcast_like(
+        power).transpose(*power.dims).assign_attrs(units="N")
+    ds["bound_xmax_m"] = (power.dims, np.full(shape, np.nan), {"units": "m"})
+    ds["bound_duality_gap_rel"] = (power.dims, np.full(shape, 1e-5), {"units": "1"})
+    ds["bound_max_violation_rel"] = (power.dims, np.full(shape, 0.03), {"units": "1"})
+    ds["bound_status"] = (power.dims, np.full(shape, "optimal"))
+    ds["fraction_of_bound"] = (ds["mean_power_W"] / ds["bound_mean_power_W"]).assign_attrs(
+        units="1")
+    return ds

@@ -31,7 +31,9 @@ def _detail(ds):
 
 
 def test_every_figure_is_drawn_and_the_report_embeds_them(synth_study, tmp_path):
-    ds = synth_study
+    from tests.study.synthetic import with_bound
+
+    ds = with_bound(synth_study)
     details = {"two-wave": _detail(ds), "S1": _detail(ds), "S2": _detail(ds)}
     figs = make_figures(ds, {}, details, tmp_path / "figures", two_wave="two-wave",
                         window_s=(100.0, 60.0))
@@ -52,6 +54,12 @@ def test_every_figure_is_drawn_and_the_report_embeds_them(synth_study, tmp_path)
     for c in claims:
         assert f"id='claim-{c.key}'" in html
     assert "Table I" in html and "Beside the paper" in html
+    # the constrained optimum: the section, with each method's mean fraction of it
+    assert "id='bound'" in html and "|fp| ≤ 1000 kN" in html and "0.500" in html
+    from wectune.study.results import table_bound
+
+    rows = table_bound(ds)
+    assert len(rows) == 1 + 4 * 2 * 2 and rows[0][-1] == "fraction_of_bound[const-we]"
 
 
 def test_report_names_failed_runs(synth_cfg, tmp_path):

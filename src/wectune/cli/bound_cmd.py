@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from wectune.cli._common import fail, print_json
+from wectune.cli._common import HYDRO_HELP, RECORD_HELP, fail, print_json
 
 #: Keys printed first in the JSON output (then every other scalar of the result).
 _JSON_KEYS = ("mean_power_W", "cwr", "energy_absorbed_J", "max_force_N", "max_excursion_m",
@@ -29,8 +29,7 @@ def _limit(text: str, option: str, unit: str) -> float | None:
 
 
 def _bound(
-    record: str = typer.Argument(..., help="Record: a file path, builtin:S1..S6, "
-                                 "builtin:two-wave, regular:H=2,T=8."),
+    record: str = typer.Argument(..., help=RECORD_HELP),
     fmax: str = typer.Option("5e5", "--fmax", help="PTO force limit |fp| <= FMAX, N, or "
                              "'none'."),
     xmax: str = typer.Option("none", "--xmax", help="Stroke limit |x| <= XMAX, m, or 'none'."),
@@ -38,8 +37,7 @@ def _bound(
                                              help="Cut the record into windows of this "
                                                   "length, s, each one period (default: the "
                                                   "whole record is one period)."),
-    hydro: Optional[Path] = typer.Option(None, "--hydro",
-                                         help="Database netCDF (default: the shipped one)."),
+    hydro: Optional[Path] = typer.Option(None, "--hydro", help=HYDRO_HELP),
     json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
     out: Optional[Path] = typer.Option(None, "--out",
                                        help="Write the result with fp(t), x(t), v(t) to "
@@ -52,27 +50,25 @@ def _bound(
         fail(f"--window-s must be positive, got {window_s!r}")
     if out is not None and out.suffix != ".nc":
         fail(f"--out {out}: expected a .nc file")
-    import warnings
-
     from wectune.bound import BoundConfig, constrained_optimum
-    from wectune.hydro import OutOfGridWarning, load_database
     from wectune.io import write_netcdf_atomic
-    from wectune.waves import excitation_force, load_record, sea_state_statistics
+    from wectune.pipeline.context import characteristic_width_m, load_database_only
+    from wectune.pipeline.record import (capture_width_ratio, fft_grid_leaves_the_database,
+                                         record_force, record_statistics)
+    from wectune.waves import load_record
 
     cfg = BoundConfig(fmax_N=fmax_N, xmax_m=xmax_m, window_s=window_s)
-    db = load_database(hydro)
+    body = load_database_only(hydro)
+    db = body.db
     rec = load_record(record)
-    with warnings.catch_warnings():
-        # A record's FFT grid runs from 0 to Nyquist, past the database grid by construction.
-        warnings.filterwarnings("ignore", category=OutOfGridWarning)
-        stats = sea_state_statistics(rec, db)
-        fe = excitation_force(rec, db)
-    ds = constrained_optimum(fe, db, cfg, timeseries=out is not None)
+    _, stats = record_statistics(rec, body)
+    fe = record_force(rec, body)
+    with fft_grid_leaves_the_database():
+        ds = constrained_optimum(fe, db, cfg, timeseries=out is not None)
     scalars = {k: ds[k].item() for k in ds.data_vars if ds[k].ndim == 0}
     wave_power = float(stats["wave_power_W_per_m"])
-    width_m = 2.0 * db.radius_m
-    # CWR = P / (width · Pζ), width the body's diameter.
-    scalars["cwr"] = scalars["mean_power_W"] / (width_m * wave_power)
+    width_m = characteristic_width_m(db)
+    scalars["cwr"] = capture_width_ratio(scalars["mean_power_W"], wave_power, width_m)
     payload = {k: scalars[k] for k in _JSON_KEYS}
     payload.update({"record": record, "source": rec.source, "wave_power_W_per_m": wave_power,
                     "width_m": width_m, "constraint_set": cfg.constraint_set})

@@ -8,9 +8,15 @@ import typer
 
 from wectune.cli._common import (ESTIMATOR_HELP, HYDRO_HELP, MEAN_AFTER_HELP, PARAM_HELP,
                                  RECORD_HELP, fail, print_json)
-from wectune.pipeline.cases import parse_param
 
 __all__ = ["register", "parse_param"]
+
+
+def parse_param(text: str):
+    """``--param k=v`` (:func:`wectune.pipeline.cases.parse_param`)."""
+    from wectune.pipeline.cases import parse_param as parse
+
+    return parse(text)
 
 
 def register(app: typer.Typer) -> None:
@@ -32,7 +38,7 @@ def register(app: typer.Typer) -> None:
         The estimator sees the force the study's estimators see (the record's own grid), and
         its statistics leave out the first --mean-after-s seconds, as the study's do.
         """
-        from wectune.pipeline import load_context, parse_estimator
+        from wectune.pipeline import load_context, parse_estimator, parse_param
         from wectune.pipeline.record import estimator_statistics, record_force
 
         params = dict(parse_param(p) for p in (param or []))

@@ -166,7 +166,9 @@ def sift(x: np.ndarray, max_imfs: int, library: str = "compiled",
                             f"{_sift.MAX_ITERS} iterations")
         return imfs, residual
     if library == "emd":
-        import emd
+        from wectune._optional import require
+
+        emd = require("emd", "emd", "the HHT with library='emd'")
 
         with warnings.catch_warnings():
             # emd's residual-energy test calls np.log10(where=...) without out=; harmless here
@@ -178,7 +180,9 @@ def sift(x: np.ndarray, max_imfs: int, library: str = "compiled",
         residual = x - out.sum(axis=1) if out.shape[1] == 1 else out[:, -1]
         imfs = out.T if out.shape[1] == 1 else out[:, :-1].T
     else:
-        from PyEMD import EMD
+        from wectune._optional import require
+
+        EMD = require("PyEMD", "emd", "the HHT with library='pyemd'").EMD
 
         decomposer = EMD()
         decomposer.emd(x, max_imf=max_imfs)

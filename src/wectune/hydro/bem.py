@@ -79,7 +79,9 @@ def default_omega_grid() -> np.ndarray:
 
 def make_body(spec: CylinderSpec):
     """Capytaine FloatingBody of the wetted cylinder (heave dof, lid if requested)."""
-    import capytaine as cpt
+    from wectune._optional import require
+
+    cpt = require("capytaine", "bem", "a BEM computation (wectune hydro)")
 
     nr, ntheta, nz = spec.resolution
     # A cylinder twice the draught centred on z = 0, clipped at the free surface, gives the
@@ -131,7 +133,9 @@ def compute_database(spec: CylinderSpec | None = None, omega_rad_s: Sequence[flo
         With A(ω), B(ω), He = Froude–Krylov + diffraction, A∞, S (from the mesh) and m, and
         the geometry, solver settings and Capytaine version as attributes.
     """
-    import capytaine as cpt
+    from wectune._optional import require
+
+    cpt = require("capytaine", "bem", "a BEM computation (wectune hydro)")
     from capytaine.io.xarray import assemble_dataset
 
     spec = spec or CylinderSpec()

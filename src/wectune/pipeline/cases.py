@@ -291,6 +291,57 @@ def constraint_name(fmax_N: float | None) -> str:
     return f"{fmax_N:g}N"
 
 
+#: Constrained optima a study can compute: the PTO force limited (at each controller's
+#: comparison limit, :func:`wectune.bound.comparison_fmax_N`), or the force and the stroke.
+BOUND_SETS = ("force", "force+stroke")
+
+
+@dataclass(frozen=True)
+class BoundSpec:
+    """The constrained optima computed for every record (:mod:`wectune.bound`).
+
+    Each case (controller, constraint) is compared with the optimum whose force limit is the
+    controller's comparison limit: Fmax for passive control (its force is saturated at Fmax),
+    2 Fmax for reactive control (each of its two terms is), none when unconstrained; with
+    ``force+stroke`` also |x| ≤ ``xmax_m``.
+
+    Attributes
+    ----------
+    sets : tuple of str
+        Some of :data:`BOUND_SETS`.
+    xmax_m : float or None
+        Stroke limit of ``force+stroke``, m; None: the body's draught.
+    collocation_per_sample : int
+        Collocation points per sample of the force (see :class:`wectune.bound.BoundConfig`).
+    omega_min_rad_s, omega_max_rad_s : float or None
+        Band of the optimal force, rad/s; None: the database grid's edges.
+    """
+
+    sets: tuple[str, ...] = ("force",)
+    xmax_m: float | None = None
+    collocation_per_sample: int = 4
+    omega_min_rad_s: float | None = None
+    omega_max_rad_s: float | None = None
+
+    def __post_init__(self) -> None:
+        sets = tuple(str(x).strip().lower() for x in self.sets)
+        if not sets or any(x not in BOUND_SETS for x in sets) or len(set(sets)) != len(sets):
+            raise CaseError("bound", "sets", f"must be distinct entries of "
+                                             f"{', '.join(BOUND_SETS)}, got {list(self.sets)!r}")
+        object.__setattr__(self, "sets", sets)
+        if self.xmax_m is not None and not (math.isfinite(self.xmax_m) and self.xmax_m > 0):
+            raise CaseError("bound", "xmax_m", f"must be a positive stroke in m, got "
+                                               f"{self.xmax_m!r}")
+        n = self.collocation_per_sample
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise CaseError("bound", "collocation_per_sample", f"must be a whole number >= 1, "
+                                                               f"got {n!r}")
+        for name in ("omega_min_rad_s", "omega_max_rad_s"):
+            v = getattr(self, name)
+            if v is not None and not (math.isfinite(v) and v > 0):
+                raise CaseError("bound", name, f"must be a positive frequency, got {v!r}")
+
+
 @dataclass(frozen=True)
 class CaseSet:
     """Everything that determines a record's numbers: the cases and how they are run.
@@ -307,6 +358,11 @@ class CaseSet:
         the record).
     water_depth_m : float or None
         Water depth for the wave power (and so the CWR), m; None: deep water.
+    stroke_limit_m : float or None
+        Stroke limit whose exceedance each run reports (``stroke_exceedance_fraction``), m;
+        None: the body's draught.
+    bound : BoundSpec or None
+        The constrained optima to compute for each record (:class:`BoundSpec`); None: none.
     observer : ObserverConfig or None
         The excitation-force observer of the observed estimators
         (:class:`wectune.observer.ObserverConfig`; its defaults when there are observed
@@ -320,8 +376,15 @@ class CaseSet:
     mean_after_s: float = DEFAULT_MEAN_AFTER_S
     water_depth_m: float | None = None
     observer: Any = None
+    stroke_limit_m: float | None = None
+    bound: Any = None
 
     def __post_init__(self) -> None:
+        if self.stroke_limit_m is not None and not (math.isfinite(self.stroke_limit_m)
+                                                     and self.stroke_limit_m > 0):
+            raise ParameterError(f"stroke_limit_m must be positive, got {self.stroke_limit_m!r}")
+        if self.bound is not None and not isinstance(self.bound, BoundSpec):
+            raise ParameterError(f"bound must be a BoundSpec, got {type(self.bound).__name__}")
         if any(e.observed for e in self.estimators):
             from wectune.observer import ObserverConfig
 
@@ -353,11 +416,13 @@ class CaseSet:
     @classmethod
     def single(cls, estimator: EstimatorSpec, controller: str, fmax_N: float | None, *,
                dt_s: float = DEFAULT_DT_S, mean_after_s: float = DEFAULT_MEAN_AFTER_S,
-               water_depth_m: float | None = None, observer=None) -> "CaseSet":
+               water_depth_m: float | None = None, observer=None,
+               stroke_limit_m: float | None = None) -> "CaseSet":
         """One case (what ``wectune simulate`` runs)."""
         return cls((estimator,), (parse_controller(controller),),
                    (ConstraintSpec(constraint_name(fmax_N), fmax_N),), dt_s=dt_s,
-                   mean_after_s=mean_after_s, water_depth_m=water_depth_m, observer=observer)
+                   mean_after_s=mean_after_s, water_depth_m=water_depth_m, observer=observer,
+                   stroke_limit_m=stroke_limit_m)
 
     def cases(self) -> Iterable[tuple[EstimatorSpec, str, ConstraintSpec]]:
         """Every combination, estimator-major (the order of the dataset's dimensions)."""

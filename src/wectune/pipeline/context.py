@@ -159,6 +159,13 @@ def fitted_state_space(db, rel_tol: float):
     return rss
 
 
+def characteristic_width_m(db) -> float:
+    """The width a capture width ratio refers to, m: the body's diameter 2 r (NaN when the
+    database gives no radius: no width is made up)."""
+    radius = float(getattr(db, "radius_m", math.nan))
+    return 2.0 * radius if math.isfinite(radius) and radius > 0 else math.nan
+
+
 def context_of(db, *, database: str = "", radiation_rel_tol: float = DEFAULT_RADIATION_REL_TOL,
                rss=None) -> Context:
     """A context around a database object already in memory (e.g. built in a script)."""
@@ -166,8 +173,7 @@ def context_of(db, *, database: str = "", radiation_rel_tol: float = DEFAULT_RAD
         from wectune.hydro import radiation_state_space
 
         rss = radiation_state_space(db, rel_tol=radiation_rel_tol)
-    radius = float(getattr(db, "radius_m", math.nan))
-    width = 2.0 * radius if math.isfinite(radius) and radius > 0 else math.nan
+    width = characteristic_width_m(db)
     return Context(db=db, rss=rss, database=database or str(getattr(db, "source", "")),
                    database_hash=db.content_hash(), radiation_rel_tol=float(radiation_rel_tol),
                    characteristic_width_m=width)

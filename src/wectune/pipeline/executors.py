@@ -272,6 +272,9 @@ def dask_client(scheduler: str | None, n_workers: int) -> Iterator[Any]:
     The LocalCluster has ``n_workers`` worker processes with one thread each (the per-record
     work holds the GIL in numba and numpy loops, so threads would not run in parallel).
     """
+    from wectune._optional import require
+
+    require("distributed", "sweep", "a sweep on Dask")
     from distributed import Client, LocalCluster
 
     if scheduler is not None:

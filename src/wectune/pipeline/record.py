@@ -26,8 +26,9 @@ import xarray as xr
 from wectune.errors import DataError, ParameterError
 from wectune.pipeline.cases import CaseSet, EstimatorSpec
 from wectune.pipeline.context import Context
-from wectune.pipeline.schema import (CWR, ESTIMATE_STATS, N_CLAMPED_ESTIMATE, RECORD_VARS,
-                                     SEA_STATE_STATS, SPECTRUM_OMEGA_RAD_S, run_metrics)
+from wectune.pipeline.schema import (BOUND_VARS, CWR, ESTIMATE_STATS, N_CLAMPED_ESTIMATE,
+                                     RECORD_VARS, SEA_STATE_STATS, SPECTRUM_OMEGA_RAD_S,
+                                     run_metrics)
 
 
 @dataclass
@@ -306,7 +307,8 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
             gains = pto_gains(c, est.series, db)
             for k in cases.constraints:
                 if ts_case == (c, k.name):
-                    res = simulate(force, db, gains, fmax_N=k.fmax_N, rss=rss, timeseries=True)
+                    res = simulate(force, db, gains, fmax_N=k.fmax_N, rss=rss, timeseries=True,
+                                   stroke_limit_m=cases.stroke_limit_m)
                     metrics[(e.name, c, k.name)] = res.metrics
                     if res.timeseries is not None:
                         series[e.name] = res.timeseries
@@ -314,7 +316,8 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
                     metrics[(e.name, c, k.name)] = {}  # keeps the cases' order
                     batch.append(((e.name, c, k.name), gains, k.fmax_N))
     estimates = {e.name: estimates[e.name] for e in cases.estimators}  # the cases' order
-    results = simulate_many(force, db, [(g, f) for _, g, f in batch], rss=rss)
+    results = simulate_many(force, db, [(g, f) for _, g, f in batch], rss=rss,
+                            stroke_limit_m=cases.stroke_limit_m)
     for (case, _, _), res in zip(batch, results):
         metrics[case] = res.metrics
     wave_power = float(stats["wave_power_W_per_m"])
@@ -323,7 +326,9 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
             m["cwr"] = capture_width_ratio(m["mean_power_W"], wave_power,
                                            context.characteristic_width_m)
 
-    ds = record_dataset(cases, metrics, estimates, stats, spectra)
+    bounds = record_bounds(cases, context, fe) if cases.bound is not None else None
+    ds = record_dataset(cases, metrics, estimates, stats, spectra, bounds,
+                        context.characteristic_width_m)
     ds = with_record_identity(ds, record, label=label, mean_after_s=after)
     out_detail = _detail_dataset(cases, estimates, series, fe, ts_case) if detail else None
     kept = {n: est.omega for n, est in estimates.items()} if keep_estimates else None
@@ -350,7 +355,8 @@ def _observed_runs(spec: EstimatorSpec, cases: CaseSet, context: Context, fe: xr
                 res = simulate_closed_loop(fe, context.db, context.rss,
                                            (spec.method, dict(spec.params)), c, k.fmax_N,
                                            cases.observer, dt_s=cases.dt_s,
-                                           timeseries=want_ts)
+                                           timeseries=want_ts,
+                                           stroke_limit_m=cases.stroke_limit_m)
             except (DataError, ParameterError) as exc:
                 metrics[(spec.name, c, k.name)] = {"status": f"closed loop failed: {exc}"}
                 continue
@@ -369,8 +375,43 @@ def _observed_runs(spec: EstimatorSpec, cases: CaseSet, context: Context, fe: xr
                             "n_clamped": int(first.metrics.get("n_clamped", 0))}, summary=s)
 
 
+def record_bounds(cases: CaseSet, context: Context, fe: xr.DataArray) -> dict:
+    """The constrained optimum each case is compared with, per bound set.
+
+    Returns
+    -------
+    dict
+        (controller, constraint name, bound set) -> the :func:`wectune.bound.
+        constrained_optimum` Dataset. Cases that share the limits share one solve.
+    """
+    from wectune.bound import BoundConfig, comparison_fmax_N, constrained_optimum
+
+    spec = cases.bound
+    xmax = spec.xmax_m if spec.xmax_m is not None else float(context.db.draught_m)
+    if "force+stroke" in spec.sets and not (math.isfinite(xmax) and xmax > 0):
+        raise ParameterError("bound: the database gives no draught; set bound.xmax_m for "
+                             "the force+stroke optimum")
+    solved: dict[tuple, xr.Dataset] = {}
+    out = {}
+    for c in cases.controllers:
+        for k in cases.constraints:
+            fmax = comparison_fmax_N(c, k.fmax_N)
+            for bset in spec.sets:
+                limits = (fmax, xmax if bset == "force+stroke" else None)
+                if limits not in solved:
+                    cfg = BoundConfig(fmax_N=limits[0], xmax_m=limits[1],
+                                      collocation_per_sample=spec.collocation_per_sample,
+                                      omega_min_rad_s=spec.omega_min_rad_s,
+                                      omega_max_rad_s=spec.omega_max_rad_s)
+                    with fft_grid_leaves_the_database():
+                        solved[limits] = constrained_optimum(fe, context.db, cfg)
+                out[(c, k.name, bset)] = solved[limits]
+    return out
+
+
 def record_dataset(cases: CaseSet, metrics: dict, estimates: dict, stats: dict,
-                   spectra: dict | None = None) -> xr.Dataset:
+                   spectra: dict | None = None, bounds: dict | None = None,
+                   width_m: float = math.nan) -> xr.Dataset:
     """The per-record dataset of :mod:`wectune.pipeline.schema` from the stages' outputs.
 
     Built in one constructor call: every later assignment would re-align and merge the whole
@@ -418,6 +459,32 @@ def record_dataset(cases: CaseSet, metrics: dict, estimates: dict, stats: dict,
     if spectra:
         data_vars.update(spectra)
         coords["omega"] = ("omega", SPECTRUM_OMEGA_RAD_S, {"units": "rad/s"})
+    if bounds is not None:
+        sets = list(cases.bound.sets)
+        coords["bound_set"] = ("bound_set", sets)
+        bdims = ("controller", "constraint", "bound_set")
+        bshape = (len(ctrls), len(cons), len(sets))
+        for name, (units, long_name, source) in BOUND_VARS.items():
+            text = name == "bound_status"
+            arr = np.empty(bshape, dtype=object) if text else np.full(bshape, np.nan)
+            for j, c in enumerate(ctrls):
+                for l, k in enumerate(cons):
+                    for b, bset in enumerate(sets):
+                        value = bounds[(c, k, bset)][source].values.item()
+                        arr[j, l, b] = str(value) if text else float(value)
+            attrs = {"long_name": long_name, **({"units": units} if units else {})}
+            data_vars[name] = (bdims, arr.astype(str) if text else arr, attrs)
+        bound_power = data_vars["bound_mean_power_W"][1]
+        wave_power = float(stats.get("wave_power_W_per_m", math.nan))
+        data_vars["bound_cwr"] = (bdims, np.vectorize(
+            lambda p: capture_width_ratio(p, wave_power, width_m), otypes=[float])(bound_power),
+            {"units": "1", "long_name": "capture width ratio of the constrained optimum"})
+        mean_power = data_vars["mean_power_W"][1]
+        fraction = mean_power[:, :, :, None] / bound_power[None, :, :, :]
+        data_vars["fraction_of_bound"] = (
+            dims + ("bound_set",), fraction,
+            {"units": "1", "long_name": "mean absorbed power over the constrained optimum's "
+                                        "(the controller's comparison limit)"})
     return xr.Dataset(data_vars, coords=coords)
 
 

@@ -62,9 +62,34 @@ RECORD_VARS = {
     "record_mean_after_s": ("s", "estimates before this time left out of their statistics"),
 }
 
+#: The constrained optimum each case is compared with (controller × constraint × bound_set):
+#: name -> (units, description, variable of :func:`wectune.bound.constrained_optimum`).
+BOUND_VARS = {
+    "bound_mean_power_W": ("W", "mean absorbed power of the constrained optimum",
+                           "mean_power_W"),
+    "bound_fmax_N": ("N", "force limit of the optimum (passive: Fmax; reactive: 2 Fmax; NaN: "
+                          "none)", "fmax_N"),
+    "bound_xmax_m": ("m", "stroke limit of the optimum (NaN: none)", "xmax_m"),
+    "bound_max_force_N": ("N", "largest |PTO force| of the optimum", "max_force_N"),
+    "bound_max_excursion_m": ("m", "largest |heave position| of the optimum",
+                              "max_excursion_m"),
+    "bound_duality_gap_rel": ("1", "relative duality gap of the solve", "duality_gap_rel"),
+    "bound_max_violation_rel": ("1", "worst violation of the limits between collocation "
+                                     "points, fraction of the limit", "max_violation_rel"),
+    "bound_unconstrained_power_W": ("W", "unconstrained optimum sum |Fe|^2/(8B) on the band",
+                                    "unconstrained_power_W"),
+    "bound_band_lo_rad_s": ("rad/s", "lowest frequency of the optimal force",
+                            "band_lo_rad_s"),
+    "bound_band_hi_rad_s": ("rad/s", "highest frequency of the optimal force",
+                            "band_hi_rad_s"),
+    "bound_n_frequencies": ("1", "frequencies of the optimal force", "n_frequencies"),
+    "bound_solve_s": ("s", "wall-clock time of the solve (varies from run to run)", "solve_s"),
+    "bound_status": ("", "solver status ('optimal' or why there is no number)", "status"),
+}
+
 #: Metrics whose values vary from run to run (wall-clock timings): comparisons of results
 #: (determinism, resumed sweeps, identical drivers) leave them out.
-TIMING_METRICS = ("elapsed_s", "model_setup_s")
+TIMING_METRICS = ("elapsed_s", "model_setup_s", "bound_solve_s")
 #: Variables that are NaN by definition in a run that went well (the observer's figures of a
 #: run with the known force).
 NAN_WHEN_OK = {"diverged_at_s", "observer_goodness_of_fit", "observer_rms_error_N"}
@@ -94,6 +119,8 @@ def variable_units() -> dict[str, str]:
     table.update({name: u for name, (u, _) in SEA_STATE_STATS.items()})
     table.update({name: u for name, (u, _) in ESTIMATE_STATS.items()})
     table["n_clamped_estimate"] = N_CLAMPED_ESTIMATE[0]
+    table.update({name: u for name, (u, _, _) in BOUND_VARS.items() if u})
+    table.update({"bound_cwr": "1", "fraction_of_bound": "1"})
     table.update({name: u for name, (u, _) in RECORD_VARS.items() if u})
     return table
 

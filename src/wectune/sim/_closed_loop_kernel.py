@@ -30,8 +30,9 @@ from wectune.estimators.fll import fll_kernel
 from wectune.observer import _kernel as obs
 from wectune.sim._kernel import (ACC_E_ABSORBED, ACC_E_EXCITATION, ACC_E_RADIATED,
                                  ACC_E_REACTIVE, ACC_E_REACTIVE_GROSS, ACC_MAX_FORCE,
-                                 ACC_MAX_POWER, ACC_MAX_V, ACC_MAX_X, ACC_N_SAT_DAMPING,
-                                 ACC_N_SAT_SPRING, N_ACC, STATUS_DIVERGED, STATUS_OK, _solve_pto)
+                                 ACC_MAX_POWER, ACC_MAX_V, ACC_MAX_X, ACC_N_OVER_STROKE,
+                                 ACC_N_SAT_DAMPING, ACC_N_SAT_SPRING, N_ACC, STATUS_DIVERGED,
+                                 STATUS_OK, _solve_pto)
 
 EST_EKF, EST_FLL, EST_HHT = 0, 1, 2
 CTRL_PASSIVE, CTRL_REACTIVE = 0, 1
@@ -101,7 +102,7 @@ def _estimate(method, y, first, dt, ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, 
 
 
 @njit(cache=True)
-def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit,
+def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
         ctrl, grid, added_mass, damping, mass, stiffness, w_lo, w_hi,
         method, oracle, fe_ctrl, dt_ctrl,
         ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, ekf_scale, ekf_tau, ekf_aux,
@@ -145,6 +146,7 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit,
     max_v = 0.0
     n_sat_d = 0.0
     n_sat_s = 0.0
+    n_over = 0.0
     fd = 0.0
     fs = 0.0
     q = 0.0
@@ -275,6 +277,8 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit,
             n_sat_d += 1.0
         if abs(fs) >= fmax:
             n_sat_s += 1.0
+        if abs(x) > x_stroke:
+            n_over += 1.0
         if want_ts:
             ts_out[0, i] = x
             ts_out[1, i] = v
@@ -295,4 +299,5 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit,
     acc[ACC_MAX_V] = max_v
     acc[ACC_N_SAT_DAMPING] = n_sat_d
     acc[ACC_N_SAT_SPRING] = n_sat_s
+    acc[ACC_N_OVER_STROKE] = n_over
     return status, n_done, acc, s, k_done, n_clamped, est_failed

@@ -33,7 +33,8 @@ ACC_MAX_X = 7           # max |x|, m
 ACC_MAX_V = 8           # max |ẋ|, m/s
 ACC_N_SAT_DAMPING = 9   # samples where the damping term is saturated
 ACC_N_SAT_SPRING = 10   # samples where the spring term is saturated
-N_ACC = 11
+ACC_N_OVER_STROKE = 11  # samples where |x| exceeds the stroke limit
+N_ACC = 12
 
 STATUS_OK = 0
 STATUS_DIVERGED = 1
@@ -88,7 +89,7 @@ def _solve_pto(wx, wv, gx, gv, bp, sp, fmax):
 
 
 @njit(cache=True)
-def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
+def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, x_stroke, ts_out):
     """Integrate the Cummins equation with a PTO from rest.
 
     Parameters
@@ -109,6 +110,8 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
         Saturation of each PTO term, N (``inf`` for none).
     x_limit : float
         |x| above which the run is declared diverged, m.
+    x_stroke : float
+        Stroke limit, m: samples with |x| above it are counted (``inf`` for none).
     ts_out : (6, N) or (6, 0) float64
         If it has N columns, filled with x, ẋ, f_damping, f_spring, cumulative absorbed
         energy and cumulative net reactive energy.
@@ -143,6 +146,7 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
     max_v = 0.0
     n_sat_d = 0.0
     n_sat_s = 0.0
+    n_over = 0.0
     # Sample 0: at rest, the PTO force is zero.
     fd = 0.0
     fs = 0.0
@@ -204,6 +208,8 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
             n_sat_d += 1.0
         if abs(fs) >= fmax:
             n_sat_s += 1.0
+        if abs(x) > x_stroke:
+            n_over += 1.0
         if want_ts:
             ts_out[0, k + 1] = x
             ts_out[1, k + 1] = v
@@ -222,11 +228,12 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, ts_out):
     acc[ACC_MAX_V] = max_v
     acc[ACC_N_SAT_DAMPING] = n_sat_d
     acc[ACC_N_SAT_SPRING] = n_sat_s
+    acc[ACC_N_OVER_STROKE] = n_over
     return status, n_done, acc, s
 
 
 @njit(cache=True)
-def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit):
+def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit, x_stroke):
     """Integrate R runs that share the body and the excitation force, in one pass.
 
     Each run is integrated with exactly the arithmetic of :func:`run` (same operations in the
@@ -252,6 +259,8 @@ def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit):
         Saturation of each PTO term per run, N (``inf`` for none).
     x_limit : float
         |x| above which a run is declared diverged, m.
+    x_stroke : float
+        Stroke limit, m: samples with |x| above it are counted (``inf`` for none).
 
     Returns
     -------
@@ -400,6 +409,7 @@ def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit):
             a[ACC_MAX_V, r] = av if av > a[ACC_MAX_V, r] else a[ACC_MAX_V, r]
             a[ACC_N_SAT_DAMPING, r] += 1.0 if abs(fd) >= fmax[r] else 0.0
             a[ACC_N_SAT_SPRING, r] += 1.0 if abs(fs) >= fmax[r] else 0.0
+            a[ACC_N_OVER_STROKE, r] += 1.0 if ax > x_stroke else 0.0
     for r in range(R):
         if active[r]:
             for m in range(N_ACC):

@@ -50,7 +50,7 @@ from wectune.observer import ObserverConfig, build_observer, goodness_of_fit, me
 from wectune.sim import _kernel
 from wectune.sim.discretise import _IdentityCache, discrete_system, state_space_for
 from wectune.sim.resample import simulation_step
-from wectune.sim.simulator import run_metrics
+from wectune.sim.simulator import run_metrics, stroke_limit
 
 #: Estimators the closed loop can run (causal, online).
 CLOSED_LOOP_ESTIMATORS = ("ekf", "fll", "hht-online")
@@ -255,7 +255,8 @@ def simulate_closed_loop(fe, db, rss=None, estimator="ekf", controller: str = "p
                          observer: ObserverConfig | None = None, *, oracle: bool = False,
                          gain_delay_steps: int | None = None, dt_s: float | None = None,
                          interpolation: str = "local", timeseries: bool = False,
-                         x_limit_m: float = DEFAULT_X_LIMIT_M) -> ClosedLoopResult:
+                         x_limit_m: float = DEFAULT_X_LIMIT_M,
+                         stroke_limit_m: float | None = None) -> ClosedLoopResult:
     """Simulate the body under a PTO retuned online from the motion it measures (causal).
 
     Parameters
@@ -293,6 +294,9 @@ def simulate_closed_loop(fe, db, rss=None, estimator="ekf", controller: str = "p
         Also return time series.
     x_limit_m : float
         |x| beyond which the run stops as diverged, m.
+    stroke_limit_m : float, optional
+        Stroke limit of the exceedance figure, m (default: the body's draught), as for
+        :func:`wectune.sim.simulate`.
 
     Returns
     -------
@@ -327,11 +331,11 @@ def simulate_closed_loop(fe, db, rss=None, estimator="ekf", controller: str = "p
         raise ParameterError("closed loop: observer must be an ObserverConfig")
     return _run(fe, db, rss, estimator, controller, fmax_N, cfg, bool(oracle),
                 gain_delay_steps, DEFAULT_DT_S if dt_s is None else dt_s, interpolation,
-                timeseries, x_limit_m)
+                timeseries, x_limit_m, stroke_limit(db, stroke_limit_m))
 
 
 def _run(fe, db, rss, estimator, controller, fmax_N, cfg, oracle, gain_delay_steps, dt_s,
-         interpolation, timeseries, x_limit_m) -> ClosedLoopResult:
+         interpolation, timeseries, x_limit_m, x_stroke=math.nan) -> ClosedLoopResult:
     from wectune.control.pto import _tables
     from wectune.sim import _closed_loop_kernel as clk
 
@@ -389,15 +393,16 @@ def _run(fe, db, rss, estimator, controller, fmax_N, cfg, oracle, gain_delay_ste
     ctrl_code = clk.CTRL_PASSIVE if controller == "passive" else clk.CTRL_REACTIVE
     status, n_done, acc, state, k_done, n_clamped, est_failed = clk.run(
         sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, fe_sim, factor, delay, dt, fmax,
-        float(x_limit_m), ctrl_code, tab.grid, tab.added_mass_kg, tab.damping_N_s_per_m,
-        tab.mass_kg, tab.stiffness_N_per_m, tab.lo, tab.hi, code, oracle,
+        float(x_limit_m), x_stroke if math.isfinite(x_stroke) else math.inf, ctrl_code,
+        tab.grid, tab.added_mass_kg, tab.damping_N_s_per_m, tab.mass_kg, tab.stiffness_N_per_m,
+        tab.lo, tab.hi, code, oracle,
         np.ascontiguousarray(values), dt_in, *ekf, *fll, *hht, model.steps, noise,
         model.phi_bb, model.phi_be, model.phi_ee, model.gain, model.fe_row, model.phi_sim,
         model.g0_sim, model.g1_sim, omega_out, bp_out, sp_out, fe_hat, ts)
     t_sim = t0 + dt * np.arange(n_sim)
     hold = np.minimum(np.maximum(np.arange(n_sim) - delay, 0) // factor, n_ctrl - 1)
     m = run_metrics(int(status), int(n_done), acc, state, sysd, t_sim, controller=controller,
-                    n_clamped=int(n_clamped), n_nonfinite=0)
+                    n_clamped=int(n_clamped), n_nonfinite=0, stroke_limit_m=x_stroke)
     obs_idx = np.arange(n_obs) * model.steps
     t_obs = t_sim[obs_idx]
     n_obs_done = min(n_obs, (int(n_done) - 1) // model.steps + 1)

@@ -60,10 +60,11 @@ def _ensure_compiled() -> None:
     n = 3
     # The force comes from a (read-only) PreparedForce: numba types read-only arrays apart.
     _kernel.run(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n), _read_only(np.zeros(2)),
-                np.zeros(2), np.zeros(2), 0.1, math.inf, 1.0, np.zeros((6, 0)))
+                np.zeros(2), np.zeros(2), 0.1, math.inf, 1.0, math.inf, np.zeros((6, 0)))
     _kernel.run_batch(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n),
                       _read_only(np.zeros(2)), _read_only(np.zeros(2, dtype=np.int64)),
-                      np.zeros((1, 1)), np.zeros((1, 1)), 0.1, np.full(1, math.inf), 1.0)
+                      np.zeros((1, 1)), np.zeros((1, 1)), 0.1, np.full(1, math.inf), 1.0,
+                      math.inf)
     _COMPILED = True
 
 
@@ -183,9 +184,22 @@ def _prepared(fe, dt_s: float | None) -> PreparedForce:
     return prepare_force(fe, DEFAULT_DT_S if dt_s is None else dt_s)
 
 
+def stroke_limit(db, stroke_limit_m: float | None) -> float:
+    """The stroke limit of a run, m: the one given, else the body's draught (beyond it the
+    body leaves or enters the water and linear theory does not hold); NaN when neither is
+    known."""
+    if stroke_limit_m is None:
+        return float(getattr(db, "draught_m", math.nan))
+    value = float(stroke_limit_m)
+    if not (value > 0) or math.isnan(value):
+        raise ParameterError(f"stroke_limit_m must be positive, got {stroke_limit_m!r}")
+    return value
+
+
 def simulate(fe, db, schedule: PTOSchedule, *, fmax_N: float | None = DEFAULT_FMAX_N,
              dt_s: float | None = None, rss=None, timeseries: bool = False,
-             x_limit_m: float = DEFAULT_X_LIMIT_M) -> SimulationResult:
+             x_limit_m: float = DEFAULT_X_LIMIT_M,
+             stroke_limit_m: float | None = None) -> SimulationResult:
     """Simulate the body in heave from rest under a PTO schedule.
 
     Parameters
@@ -213,6 +227,9 @@ def simulate(fe, db, schedule: PTOSchedule, *, fmax_N: float | None = DEFAULT_FM
         Also return time series (x, ẋ, fe, fp and its terms, ω̂, Bp, Sp, cumulative energies).
     x_limit_m : float
         |x| beyond which the run stops with status ``"diverged"``, m.
+    stroke_limit_m : float, optional
+        The stroke limit whose exceedance is reported (``stroke_exceedance_fraction``), m;
+        default the body's draught (``db.draught_m``).
 
     Returns
     -------
@@ -254,9 +271,11 @@ def simulate(fe, db, schedule: PTOSchedule, *, fmax_N: float | None = DEFAULT_FM
     setup_s = time.perf_counter() - setup_start
     n_t = fe_sim.size
     ts = np.zeros((6, n_t if timeseries else 0))
+    x_stroke = stroke_limit(db, stroke_limit_m)
     status, n_done, acc, state = _kernel.run(sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, fe_sim,
-                                             bp, sp, dt, fmax, float(x_limit_m), ts)
-    metrics = _schedule_metrics(status, n_done, acc, state, sysd, t_sim, schedule)
+                                             bp, sp, dt, fmax, float(x_limit_m),
+                                             _kernel_stroke(x_stroke), ts)
+    metrics = _schedule_metrics(status, n_done, acc, state, sysd, t_sim, schedule, x_stroke)
     series = None
     if timeseries:
         series = _timeseries(ts, t_sim, fe_sim, bp, sp, omega_sim, n_done)
@@ -266,7 +285,8 @@ def simulate(fe, db, schedule: PTOSchedule, *, fmax_N: float | None = DEFAULT_FM
 
 
 def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
-                  x_limit_m: float = DEFAULT_X_LIMIT_M) -> list[SimulationResult]:
+                  x_limit_m: float = DEFAULT_X_LIMIT_M,
+                  stroke_limit_m: float | None = None) -> list[SimulationResult]:
     """Simulate several PTO settings on one excitation force in one compiled pass.
 
     Each result is bit-identical to ``simulate(fe, db, schedule=schedule, fmax_N=fmax_N,
@@ -284,7 +304,7 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
         Per run: the PTO gains (a constant or a series on the force's input grid,
         :func:`wectune.control.pto_gains`) and the saturation ``fmax_N`` of the PTO force
         (PC) or of each term (RC), N (``None`` or ``inf`` for none).
-    dt_s, rss, x_limit_m
+    dt_s, rss, x_limit_m, stroke_limit_m
         As for :func:`simulate`.
 
     Returns
@@ -331,14 +351,14 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
     rss = state_space_for(db, rss)
     sysd = discrete_system(db, rss, dt)
     setup_s = time.perf_counter() - setup_start
-    n_t = force.fe_sim_N.size
+    x_stroke = stroke_limit(db, stroke_limit_m)
     status, n_done, acc, state = _kernel.run_batch(
         sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, force.fe_sim_N, force.hold_index, bp_in,
-        sp_in, dt, fmax, float(x_limit_m))
+        sp_in, dt, fmax, float(x_limit_m), _kernel_stroke(x_stroke))
     results = []
     for r, schedule in enumerate(schedules):
         m = _schedule_metrics(int(status[r]), int(n_done[r]), acc[r], state[:, r], sysd,
-                              force.t_sim_s, schedule)
+                              force.t_sim_s, schedule, x_stroke)
         m["model_setup_s"] = setup_s / n_runs
         results.append(SimulationResult(m, None))
     elapsed = (time.perf_counter() - start - setup_s) / n_runs
@@ -383,6 +403,9 @@ METRICS: dict[str, tuple[str, str]] = {
     "duration_s": ("s", "simulated duration"),
     "dt_s": ("s", "simulation step"),
     "n_steps": ("1", "simulation steps"),
+    "stroke_limit_m": ("m", "stroke limit of the exceedance figure (default: the draught)"),
+    "stroke_exceedance_fraction": ("1", "fraction of the time |x| exceeds the stroke limit "
+                                        "(beyond the draught linear theory does not hold)"),
     "elapsed_s": ("s", "wall-clock time of the run (varies from run to run)"),
     "model_setup_s": ("s", "wall-clock time of the model set-up (varies from run to run)"),
 }
@@ -391,12 +414,13 @@ METRICS: dict[str, tuple[str, str]] = {
 _ENERGY_METRICS = ("energy_absorbed_J", "mean_power_W", "p2a", "max_force_N", "max_power_W",
                    "max_excursion_m", "max_velocity_m_s", "reactive_energy_net_J",
                    "reactive_energy_gross_J", "reactive_ratio", "energy_excitation_J",
-                   "energy_radiated_J", "energy_stored_change_J", "energy_balance_rel_error")
+                   "energy_radiated_J", "energy_stored_change_J", "energy_balance_rel_error",
+                   "stroke_exceedance_fraction")
 
 
 def run_metrics(status: int, n_done: int, acc: np.ndarray, state: np.ndarray, sysd,
-                t_sim: np.ndarray, *, controller: str, n_clamped: int,
-                n_nonfinite: int) -> dict:
+                t_sim: np.ndarray, *, controller: str, n_clamped: int, n_nonfinite: int,
+                stroke_limit_m: float = math.nan) -> dict:
     """The metrics of :data:`METRICS` from a kernel's status, accumulators and final state.
 
     The one place the run's quantities are formed from what a step loop accumulated (the
@@ -418,6 +442,8 @@ def run_metrics(status: int, n_done: int, acc: np.ndarray, state: np.ndarray, sy
         The PTO law that ran.
     n_clamped, n_nonfinite : int
         Tuning frequencies clamped to the grid, and how many of them were non-finite.
+    stroke_limit_m : float
+        The stroke limit the kernel counted exceedances of, m (NaN: none known).
     """
     dt = sysd.dt_s
     n_t = t_sim.size
@@ -433,6 +459,7 @@ def run_metrics(status: int, n_done: int, acc: np.ndarray, state: np.ndarray, sy
         "n_nonfinite": int(n_nonfinite),
         "n_saturated_damping": int(acc[_kernel.ACC_N_SAT_DAMPING]),
         "n_saturated_spring": int(acc[_kernel.ACC_N_SAT_SPRING]),
+        "stroke_limit_m": float(stroke_limit_m),
     }
     if status != _kernel.STATUS_OK:
         m.update({k: math.nan for k in _ENERGY_METRICS})
@@ -461,13 +488,22 @@ def run_metrics(status: int, n_done: int, acc: np.ndarray, state: np.ndarray, sy
         "energy_radiated_J": e_rad,
         "energy_stored_change_J": stored,
         "energy_balance_rel_error": residual / scale if scale > 0 else 0.0,
+        "stroke_exceedance_fraction": (float(acc[_kernel.ACC_N_OVER_STROKE]) / (n_t - 1)
+                                       if math.isfinite(stroke_limit_m) and n_t > 1
+                                       else math.nan),
     })
     return m
 
 
-def _schedule_metrics(status, n_done, acc, state, sysd, t_sim, schedule) -> dict:
+def _schedule_metrics(status, n_done, acc, state, sysd, t_sim, schedule, x_stroke) -> dict:
     return run_metrics(status, n_done, acc, state, sysd, t_sim, controller=schedule.controller,
-                       n_clamped=schedule.n_clamped, n_nonfinite=schedule.n_nonfinite)
+                       n_clamped=schedule.n_clamped, n_nonfinite=schedule.n_nonfinite,
+                       stroke_limit_m=x_stroke)
+
+
+def _kernel_stroke(x_stroke: float) -> float:
+    """The kernels' stroke threshold: none (``inf``) when the limit is unknown."""
+    return x_stroke if math.isfinite(x_stroke) else math.inf
 
 
 def _timeseries(ts, t_sim, fe_sim, bp, sp, omega_sim, n_done) -> xr.Dataset:

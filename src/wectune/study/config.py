@@ -24,8 +24,9 @@ from pathlib import Path
 from typing import Any
 
 from wectune.errors import ConfigError, ParameterError
-from wectune.pipeline.cases import (CONTROLLERS, CaseError, CaseSet, ConstraintSpec,
-                                    EstimatorSpec, estimator_spec, parse_controller)
+from wectune.pipeline.cases import (CONTROLLERS, BoundSpec, CaseError, CaseSet,
+                                    ConstraintSpec, EstimatorSpec, estimator_spec,
+                                    parse_controller)
 
 SHIPPED_DATABASE = "shipped"
 DEFAULT_CONFIG_RESOURCE = "study_default.toml"
@@ -104,6 +105,10 @@ class StudyConfig:
     observer : ObserverConfig or None
         The ``[observer]`` table: the excitation-force observer of the estimators with
         ``information = "observed"`` (its defaults when absent).
+    bound : BoundSpec or None
+        The ``[bound]`` table: the constrained optima computed for every record.
+    stroke_limit_m : float or None
+        Stroke limit of every run's exceedance figure, m; None: the body's draught.
     records, estimators, controllers, constraints, outputs
         The study's axes and outputs.
     source : str
@@ -123,6 +128,8 @@ class StudyConfig:
     source: str = "default"
     water_depth_m: float | None = None
     observer: Any = None
+    bound: BoundSpec | None = None
+    stroke_limit_m: float | None = None
 
     def to_dict(self) -> dict:
         """Plain-data form (JSON-able; ``fmax_N`` None for unconstrained)."""
@@ -148,7 +155,8 @@ class StudyConfig:
         """The part of the configuration that determines a record's numbers."""
         return CaseSet(self.estimators, self.controllers, self.constraints, dt_s=self.dt_s,
                        mean_after_s=self.mean_after_s, water_depth_m=self.water_depth_m,
-                       observer=self.observer)
+                       observer=self.observer, stroke_limit_m=self.stroke_limit_m,
+                       bound=self.bound)
 
     @property
     def context_spec(self):
@@ -275,6 +283,8 @@ def _parse_study(table: dict, origin: str) -> dict:
         "mean_after_s": c.get("mean_after_s", float, 60.0),
         # absent: deep water (TOML has no null)
         "water_depth_m": c.positive("water_depth_m") if "water_depth_m" in table else None,
+        # absent: the body's draught
+        "stroke_limit_m": c.positive("stroke_limit_m") if "stroke_limit_m" in table else None,
     }
     if not math.isfinite(out["mean_after_s"]) or out["mean_after_s"] < 0:
         raise c.error("mean_after_s", f"must be >= 0 s, got {out['mean_after_s']!r}")
@@ -371,6 +381,27 @@ def _parse_constraints(items, origin: str) -> tuple[ConstraintSpec, ...]:
     return tuple(out)
 
 
+def _parse_bound(table: dict | None, origin: str):
+    """The ``[bound]`` table: which constrained optima to compute (:class:`BoundSpec`)."""
+    if table is None:
+        return None
+    c = _Checker(table, "bound", origin)
+    enabled = c.get("enabled", bool, True)
+    sets = c.strings("sets", ["force"])
+    xmax = c.get("xmax_m", float, None, allow=("draught",))
+    colloc = c.get("collocation_per_sample", int, 4)
+    lo = c.get("omega_min_rad_s", float, None)
+    hi = c.get("omega_max_rad_s", float, None)
+    c.finish()
+    if not enabled:
+        return None
+    try:
+        return BoundSpec(sets=tuple(sets), xmax_m=None if xmax == "draught" else xmax,
+                         collocation_per_sample=colloc, omega_min_rad_s=lo, omega_max_rad_s=hi)
+    except CaseError as exc:
+        raise ConfigError(f"{origin}: key '{exc.key}': {exc.problem}") from None
+
+
 def _parse_observer(table: dict | None, origin: str):
     """The ``[observer]`` table: the fields of :class:`wectune.observer.ObserverConfig`."""
     if table is None:
@@ -429,7 +460,7 @@ def _unique(names: list[str], key: str, sub: str | None, origin: str) -> None:
 # public API
 
 _TOP_LEVEL = ("study", "records", "estimators", "control", "constraints", "observer",
-              "outputs")
+              "bound", "outputs")
 
 
 def parse_config(data: dict, origin: str = "configuration",
@@ -454,7 +485,7 @@ def parse_config(data: dict, origin: str = "configuration",
     if unknown:
         raise ConfigError(f"{origin}: key '{unknown[0]}': unknown section (known: "
                           f"{', '.join(_TOP_LEVEL)})")
-    for section in ("study", "records", "control", "observer", "outputs"):
+    for section in ("study", "records", "control", "observer", "bound", "outputs"):
         if section in data and not isinstance(data[section], dict):
             raise ConfigError(f"{origin}: key '{section}': must be a table ([{section}])")
     for section in ("records", "estimators", "constraints"):
@@ -472,6 +503,7 @@ def parse_config(data: dict, origin: str = "configuration",
         constraints=_parse_constraints(data["constraints"], origin),
         outputs=_parse_outputs(data.get("outputs", {}), origin),
         observer=_parse_observer(data.get("observer"), origin),
+        bound=_parse_bound(data.get("bound"), origin),
         source=origin,
     )
 

@@ -258,6 +258,36 @@ def energy_figure(ds: xr.Dataset, details: dict[str, xr.Dataset], path: Path) ->
     return _save(fig, path)
 
 
+def bound_figure(ds: xr.Dataset, seas: list[str], path: Path) -> str | None:
+    """Each method's mean power as a fraction of the constrained optimum, per sea state: one
+    panel per controller × constraint, for the first bound set."""
+    if "fraction_of_bound" not in ds or not seas:
+        return None
+    bset = str(ds["bound_set"].values[0])
+    panels = [(str(c), str(k)) for c in ds["controller"].values for k in ds["constraint"].values]
+    fig, axes = _figure(len(panels), 1, size=(8.0, 3.2 * len(panels)))
+    for ax, (c, k) in zip(axes[:, 0], panels):
+        ests = [str(e) for e in ds["estimator"].values]
+        width = 0.8 / max(len(ests), 1)
+        x = np.arange(len(seas))
+        for i, est in enumerate(ests):
+            sel = dict(estimator=est, controller=c, constraint=k)
+            vals = (ds["fraction_of_bound"].sel(bound_set=bset, **sel)
+                    .where(ds["status"].sel(**sel) == "ok").sel(record=seas).values)
+            ax.bar(x + (i - (len(ests) - 1) / 2) * width, vals, width, label=est,
+                   color=_style(ds, est).get("color"))
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.set_xticks(x, seas, rotation=30 if len(seas) > 6 else 0, fontsize="small")
+        ax.set_ylabel("P̄ / P̄ optimum (–)")
+        limit = "2 Fmax" if c == "reactive" else "Fmax"
+        ax.set_title(f"{c} control, {_constraint_title(ds, k)}: optimum with |fp| ≤ {limit}"
+                     + (" and the stroke limit" if bset == "force+stroke" else ""),
+                     fontsize="medium")
+        ax.grid(alpha=0.3, axis="y")
+    axes[0, 0].legend(fontsize="small", ncol=2)
+    return _save(fig, path)
+
+
 def _estimator_column(axes, ds: xr.Dataset, d: xr.Dataset, label: str, rows, keep,
                       lw: float) -> None:
     """One sea state's column of time-series panels: one line per estimator in each row
@@ -285,6 +315,7 @@ FIGURE_FILES = {
     "rc_rating": "fig08_rc_rating_reactive_ratio.png",
     "timeseries": "fig09_timeseries_fe_x_fp.png",
     "energy": "fig10_cumulative_energy.png",
+    "bound": "fig11_fraction_of_bound.png",
 }
 
 FIGURE_CAPTIONS = {
@@ -304,6 +335,12 @@ FIGURE_CAPTIONS = {
                   "reactive control.",
     "energy": "Cumulative absorbed energy (top) and reactive energy (bottom) over the record, "
               "constrained reactive control.",
+    "bound": "Mean absorbed power of each method as a fraction of the constrained optimum "
+             "(the most any PTO force within the limits absorbs on the record), per sea state; "
+             "passive control is compared with |fp| ≤ Fmax, reactive control with "
+             "|fp| ≤ 2 Fmax (each of its two terms is saturated at Fmax). Above 1 (unconstrained "
+             "runs only): the band-limited, periodic optimum does not bound a run from rest "
+             "that swings far beyond the draught.",
 }
 
 
@@ -355,6 +392,7 @@ def make_figures(ds: xr.Dataset, spectra: dict[str, xr.Dataset],
         "rc_rating": (rc_rating_figure, ds, seas, rc_cases, f["rc_rating"]),
         "timeseries": (timeseries_figure, ds, chosen, window_s, f["timeseries"]),
         "energy": (energy_figure, ds, chosen, f["energy"]),
+        "bound": (bound_figure, ds, seas, f["bound"]),
     }
     if executor is None:
         out = {k: fn(*args) for k, (fn, *args) in jobs.items()}

@@ -118,6 +118,50 @@ def _performance_tables(ds: xr.Dataset) -> str:
     return "".join(parts)
 
 
+def _bound_section(ds: xr.Dataset) -> str:
+    """Every method as a fraction of the constrained optimum, averaged over the records."""
+    if "fraction_of_bound" not in ds:
+        return ""
+    rows = [["controller", "constraint", "optimum compared with", "optimum CWR (mean)",
+             "solves not optimal"] + [str(e) for e in ds["estimator"].values]]
+    for c in ds["controller"].values:
+        for k in ds["constraint"].values:
+            for b in ds["bound_set"].values:
+                sel = dict(controller=c, constraint=k, bound_set=b)
+                fmax = ds["bound_fmax_N"].sel(sel).values
+                xmax = ds["bound_xmax_m"].sel(sel).values
+                f = fmax[np.isfinite(fmax)]
+                limit = "|fp| unlimited" if f.size == 0 else f"|fp| ≤ {f[0] / 1e3:.0f} kN"
+                x = xmax[np.isfinite(xmax)]
+                if x.size:
+                    limit += f", |x| ≤ {x[0]:.2f} m"
+                status = ds["bound_status"].sel(sel).values
+                row = [str(c), str(k), limit,
+                       f"{np.nanmean(ds['bound_cwr'].sel(sel).values):.3f}",
+                       str(int(np.sum(status != "optimal")))]
+                for e in ds["estimator"].values:
+                    ok = ds["status"].sel(estimator=e, controller=c, constraint=k).values == "ok"
+                    v = ds["fraction_of_bound"].sel(estimator=e, **sel).values[ok]
+                    v = v[np.isfinite(v)]
+                    row.append(f"{v.mean():.3f}" if v.size else "—")
+                rows.append(row)
+    return ("<h2 id='bound'>How far from the best possible: the constrained optimum</h2>"
+            "<p class='small'>The constrained optimum of a record is the largest mean power any "
+            "PTO force, knowing the whole record, absorbs within the limits (a convex QP, "
+            "solved with a duality-gap certificate; docs/physics.md). Passive control "
+            "saturates its force at Fmax and is compared with |fp| ≤ Fmax; reactive control "
+            "saturates each of its two terms at Fmax, so its force reaches 2 Fmax, and it is "
+            "compared with |fp| ≤ 2 Fmax. The columns per method are the mean over the records "
+            "of P̄ / P̄ optimum (1 would be the optimum); an optimum whose solve did not "
+            "reach its certificate (status other than optimal) gives no fraction. The "
+            "unconstrained optimum, Σ|Fe|²/(8B) over the optimum's band, is a mathematical "
+            "limit with excursions no real body survives; an unconstrained run can exceed it "
+            "(a fraction above 1): the optimum is band-limited and periodic over the record, "
+            "the run starts from rest and is not, and such runs swing far beyond the draught "
+            "(see stroke_exceedance_fraction in results.nc).</p>"
+            + _table(rows, 5))
+
+
 def _causal_section(ds: xr.Dataset) -> str:
     """The causal penalty of each method run both with the known and the observed force."""
     from wectune.study.results import causal_pairs, table_causal_penalty
@@ -190,6 +234,7 @@ def render_report(ds: xr.Dataset, claims: list[Claim], figures: dict[str, str],
         "<h2>Performance per combination</h2>",
         "<p class='small'>CWR = P̄/(2 r Pζ); p2a = max|p|/P̄ (PTO rating); reactive_ratio = "
         "P̄r/P̄ with the net reactive energy.</p>", _performance_tables(ds),
+        _bound_section(ds),
         _causal_section(ds),
         "<h2>Figures</h2>", "".join(_figure_html(k, p) for k, p in figures.items()),
         "<h2>Runs without valid numbers</h2>", _status_notes(ds),

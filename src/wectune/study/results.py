@@ -203,11 +203,47 @@ def _mean(values: np.ndarray) -> float:
     return float(values.mean()) if values.size else math.nan
 
 
+def table_bound(ds: xr.Dataset) -> list[list[str]]:
+    """The constrained optimum of each record and case, and every method's fraction of it.
+
+    One row per record × controller × constraint × bound set: the limits of the optimum it is
+    compared with (passive control: Fmax; reactive control: 2 Fmax), its mean power and CWR,
+    the solver's status, duality gap and worst violation between collocation points, then the
+    fraction of the optimum each estimator's run reached (empty where the run is not ok).
+    """
+    ests = [str(e) for e in ds["estimator"].values]
+    header = ["record", "controller", "constraint", "bound_set", "bound_fmax_N",
+              "bound_xmax_m", "bound_mean_power_W", "bound_cwr", "bound_status",
+              "bound_duality_gap_rel", "bound_max_violation_rel"]
+    rows = [header + [f"fraction_of_bound[{e}]" for e in ests]]
+    for s in ds["record"].values:
+        for c in ds["controller"].values:
+            for k in ds["constraint"].values:
+                for b in ds["bound_set"].values:
+                    sel = dict(record=s, controller=c, constraint=k, bound_set=b)
+                    row = [str(s), str(c), str(k), str(b)]
+                    row += [_fmt(ds["bound_fmax_N"].sel(sel), 0),
+                            _fmt(ds["bound_xmax_m"].sel(sel), 3),
+                            _fmt(ds["bound_mean_power_W"].sel(sel), 1),
+                            _fmt(ds["bound_cwr"].sel(sel), 4),
+                            str(ds["bound_status"].sel(sel).values),
+                            _fmt(ds["bound_duality_gap_rel"].sel(sel), 6),
+                            _fmt(ds["bound_max_violation_rel"].sel(sel), 4)]
+                    for e in ests:
+                        ok = ds["status"].sel(record=s, controller=c, constraint=k,
+                                              estimator=e).values == "ok"
+                        v = ds["fraction_of_bound"].sel(estimator=e, **sel)
+                        row.append(_fmt(v, 4) if ok else "")
+                    rows.append(row)
+    return rows
+
+
 TABLES = {
     "table1_sea_states.csv": table_sea_states,
     "table2_frequencies.csv": table_frequencies,
     "metrics.csv": table_metrics,
     "causal_penalty.csv": table_causal_penalty,
+    "bound.csv": table_bound,
 }
 
 
@@ -220,6 +256,8 @@ def write_tables(ds: xr.Dataset, folder) -> dict[str, str]:
     for name, build in TABLES.items():
         if name == "causal_penalty.csv" and not causal_pairs(ds):
             continue  # no method both known and observed in this run
+        if name == "bound.csv" and "fraction_of_bound" not in ds:
+            continue  # no constrained optimum in this run
         path = folder / name
         write_text_atomic(path, _csv(build(ds)))
         paths[name] = str(path)

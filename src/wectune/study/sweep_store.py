@@ -32,7 +32,10 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
-import zarr
+
+from wectune._optional import require
+
+zarr = require("zarr", "sweep", "the sweep store")
 
 from wectune.errors import ConfigError, DataError
 from wectune.pipeline.outcome import RecordOutcome
