@@ -152,7 +152,8 @@ import json, time
 t0 = time.perf_counter()
 import wectune.sim.simulator as sim_mod
 from wectune.sim import _kernel
-sim_mod._ensure_compiled()
+sim_mod._ensure_compiled("run")
+sim_mod._ensure_compiled("run_batch")
 stats = _kernel.run.stats
 print(json.dumps({"import_and_first_call_s": time.perf_counter() - t0,
                   "cache_hits": int(sum(stats.cache_hits.values())),

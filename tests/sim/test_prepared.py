@@ -120,3 +120,24 @@ def test_prepare_force_refuses_bad_forces():
         prepare_force(np.ones(1))
     with pytest.raises(ParameterError, match="dt_s"):
         prepare_force(force_array(np.ones(50), 0.5), dt_s=0.0)
+
+
+def test_discretisation_from_the_disk_cache_is_bit_identical(db, rss, tmp_path, monkeypatch):
+    """A new process reads the discretised system from the cache: the same matrices."""
+    import numpy as np
+
+    from wectune.sim.discretise import discretise, discretise_cached
+
+    monkeypatch.setenv("WECTUNE_CACHE_DIR", str(tmp_path))
+    args = (db.mass_kg + db.added_mass_inf_kg, db.hydrostatic_stiffness_N_per_m, rss, 0.0977)
+    fresh = discretise(*args)
+    first = discretise_cached(*args)
+    assert len(list((tmp_path / "discrete").glob("*.npz"))) == 1
+    again = discretise_cached(*args)
+    for a, b in ((fresh, first), (fresh, again)):
+        for name in ("phi", "g0", "g1", "c_rad"):
+            assert np.array_equal(getattr(a, name), getattr(b, name))
+        assert (a.dt_s, a.inertia_kg, a.stiffness_N_per_m) == \
+            (b.dt_s, b.inertia_kg, b.stiffness_N_per_m)
+    discretise_cached(*args[:3], 0.05)  # another step: another entry
+    assert len(list((tmp_path / "discrete").glob("*.npz"))) == 2

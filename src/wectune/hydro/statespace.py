@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from wectune.errors import ParameterError
 from wectune.hydro.kernels import radiation_kernel
@@ -77,6 +76,8 @@ def _realise(h: np.ndarray, n_rows: int, order: int, U, s, Vt, dt_s: float):
     lam = np.linalg.eigvals(Ad)
     if np.any(np.abs(lam) >= 1.0) or np.any((np.abs(lam.imag) < 1e-12) & (lam.real <= 0)):
         return None
+    import scipy.linalg  # imported here: loading a cached fit needs none of it
+
     Ac = scipy.linalg.logm(Ad) / dt_s
     if np.max(np.abs(np.imag(Ac))) > 1e-8 * max(np.max(np.abs(Ac)), 1e-300):
         return None
@@ -125,6 +126,8 @@ def radiation_state_space(db, rel_tol: float = 0.01, *, dt_s: float = 0.05,
     n_rows = n_samples // 2
     t = dt_s * np.arange(n_samples)
     k = radiation_kernel(db, t)
+    import scipy.linalg
+
     hankel = scipy.linalg.hankel(k[:n_rows], k[n_rows - 1:2 * n_rows - 1])
     U, s, Vt = np.linalg.svd(hankel)
     norm = np.linalg.norm(k)

@@ -13,7 +13,9 @@ matrix exponential of the block matrix ``[[A h, b h, 0], [0, 0, 1], [0, 0, 0]]``
 
 The matrices depend only on the database (m, A∞, S), the radiation state-space and the step,
 so they are computed once per (database, state-space, dt) and kept in a small cache: a study
-that simulates each record 16 times pays for one matrix exponential.
+that simulates each record 16 times pays for one matrix exponential. They are also kept on
+disk (:func:`discretise_cached`: ``.npz``, no pickle, keyed by every input and the code), so
+that a new process, such as a CLI command, neither recomputes them nor imports scipy.linalg.
 """
 from __future__ import annotations
 
@@ -21,7 +23,6 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from wectune.errors import ParameterError
 
@@ -84,6 +85,8 @@ def discretise(inertia_kg: float, stiffness_N_per_m: float, rss, dt_s: float
     """Exact FOH discretisation of the Cummins state-space (see the module docstring)."""
     if not (np.isfinite(dt_s) and dt_s > 0):
         raise ParameterError(f"dt_s must be positive and finite, got {dt_s!r}")
+    from scipy.linalg import expm
+
     A, b, c_rad = continuous_matrices(inertia_kg, stiffness_N_per_m, rss)
     n = A.shape[0]
     big = np.zeros((n + 2, n + 2))
@@ -134,11 +137,54 @@ def state_space_for(db, rss=None):
     return _RSS_CACHE.get((db,), (), lambda: radiation_state_space(db))
 
 
+def discretise_cached(inertia_kg: float, stiffness_N_per_m: float, rss,
+                      dt_s: float) -> DiscreteCummins:
+    """:func:`discretise`, its result kept in :func:`wectune.io.user_cache_dir` (bit-identical).
+
+    The key is a hash of every input (the inertia, the stiffness, the state-space's matrices,
+    the step), of this module's source and of the numpy and scipy versions; a missing,
+    unreadable or foreign file is computed again.
+    """
+    import hashlib
+    import io
+    from importlib import metadata
+    from pathlib import Path
+
+    from wectune.io import user_cache_dir, write_bytes_atomic
+
+    h = hashlib.sha256(Path(__file__).read_bytes())
+    for value in (inertia_kg, stiffness_N_per_m, dt_s):
+        h.update(np.float64(value).tobytes())
+    for matrix in (rss.A, rss.B, rss.C):
+        h.update(np.ascontiguousarray(matrix, dtype=np.float64).tobytes())
+    for package in ("numpy", "scipy"):
+        try:
+            h.update(f"{package}={metadata.version(package)}".encode())
+        except metadata.PackageNotFoundError:
+            pass
+    path = user_cache_dir() / "discrete" / f"{h.hexdigest()}.npz"
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            return DiscreteCummins(f["phi"], f["g0"], f["g1"], f["c_rad"], float(f["dt_s"]),
+                                   float(f["inertia_kg"]), float(f["stiffness_N_per_m"]))
+    except (OSError, KeyError, ValueError):
+        pass
+    sysd = discretise(inertia_kg, stiffness_N_per_m, rss, dt_s)
+    buf = io.BytesIO()
+    np.savez(buf, phi=sysd.phi, g0=sysd.g0, g1=sysd.g1, c_rad=sysd.c_rad, dt_s=sysd.dt_s,
+             inertia_kg=sysd.inertia_kg, stiffness_N_per_m=sysd.stiffness_N_per_m)
+    try:
+        write_bytes_atomic(path, buf.getvalue())
+    except OSError:
+        pass  # a cache that cannot be written only costs the exponential next time
+    return sysd
+
+
 def discrete_system(db, rss, dt_s: float) -> DiscreteCummins:
     """Cached :func:`discretise` for a database, its radiation state-space and a step."""
     def make() -> DiscreteCummins:
-        return discretise(db.mass_kg + db.added_mass_inf_kg, db.hydrostatic_stiffness_N_per_m,
-                          rss, dt_s)
+        return discretise_cached(db.mass_kg + db.added_mass_inf_kg,
+                                 db.hydrostatic_stiffness_N_per_m, rss, dt_s)
 
     return _DISCRETE_CACHE.get((db, rss), (float(dt_s),), make)
 

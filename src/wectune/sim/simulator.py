@@ -49,23 +49,25 @@ class SimulationResult:
         return self.metrics["status"] == "ok"
 
 
-_COMPILED = False
+_COMPILED: set[str] = set()
 
 
-def _ensure_compiled() -> None:
-    """Load (or compile) the kernel once per process, outside any timed section."""
-    global _COMPILED
-    if _COMPILED:
+def _ensure_compiled(kernel: str) -> None:
+    """Load (or compile) one kernel (``"run"`` or ``"run_batch"``) once per process, outside
+    any timed section; a process loads only the kernels it uses."""
+    if kernel in _COMPILED:
         return
     n = 3
     # The force comes from a (read-only) PreparedForce: numba types read-only arrays apart.
-    _kernel.run(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n), _read_only(np.zeros(2)),
-                np.zeros(2), np.zeros(2), 0.1, math.inf, 1.0, math.inf, np.zeros((6, 0)))
-    _kernel.run_batch(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n),
-                      _read_only(np.zeros(2)), _read_only(np.zeros(2, dtype=np.int64)),
-                      np.zeros((1, 1)), np.zeros((1, 1)), 0.1, np.full(1, math.inf), 1.0,
-                      math.inf)
-    _COMPILED = True
+    if kernel == "run":
+        _kernel.run(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n), _read_only(np.zeros(2)),
+                    np.zeros(2), np.zeros(2), 0.1, math.inf, 1.0, math.inf, np.zeros((6, 0)))
+    else:
+        _kernel.run_batch(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n),
+                          _read_only(np.zeros(2)), _read_only(np.zeros(2, dtype=np.int64)),
+                          np.zeros((1, 1)), np.zeros((1, 1)), 0.1, np.full(1, math.inf), 1.0,
+                          math.inf)
+    _COMPILED.add(kernel)
 
 
 def _force_series(fe, dt_s: float) -> tuple[np.ndarray, float, float]:
@@ -245,7 +247,7 @@ def simulate(fe, db, schedule: PTOSchedule, *, fmax_N: float | None = DEFAULT_FM
     ParameterError
         Bad schedule, fmax, step, or inputs of inconsistent length.
     """
-    _ensure_compiled()
+    _ensure_compiled("run")
     start = time.perf_counter()
     fmax = math.inf if fmax_N is None else float(fmax_N)
     if not (fmax > 0) or math.isnan(fmax):
@@ -318,7 +320,7 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
     ParameterError
         Bad fmax, step, limit, or gains of the wrong length (naming the run).
     """
-    _ensure_compiled()
+    _ensure_compiled("run_batch")
     start = time.perf_counter()
     runs = list(runs)
     if not (math.isfinite(x_limit_m) and x_limit_m > 0):
