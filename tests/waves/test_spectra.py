@@ -1,5 +1,4 @@
 """Spectral statistics against theory, the paper's two-wave numbers and the S1–S6 table."""
-import hashlib
 
 import numpy as np
 import pytest

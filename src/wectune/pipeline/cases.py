@@ -34,7 +34,7 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any, Iterable
 
-from wectune.constants import DEFAULT_DT_S, DEFAULT_FMAX_N
+from wectune.constants import DEFAULT_DT_S
 from wectune.control.pto import CONTROLLERS
 from wectune.errors import ParameterError
 from wectune.estimators import ESTIMATOR_NAMES

@@ -26,7 +26,7 @@ import xarray as xr
 from wectune.errors import DataError, ParameterError
 from wectune.pipeline.cases import CaseSet, EstimatorSpec
 from wectune.pipeline.context import Context
-from wectune.pipeline.schema import (BOUND_VARS, CWR, ESTIMATE_STATS, N_CLAMPED_ESTIMATE,
+from wectune.pipeline.schema import (BOUND_VARS, ESTIMATE_STATS, N_CLAMPED_ESTIMATE,
                                      RECORD_VARS, SEA_STATE_STATS, SPECTRUM_OMEGA_RAD_S,
                                      run_metrics)
 

@@ -47,7 +47,6 @@ import xarray as xr
 from wectune.control.pto import CONTROLLERS, _check_controller
 from wectune.errors import ParameterError
 from wectune.observer import ObserverConfig, build_observer, goodness_of_fit, measurement_noise
-from wectune.sim import _kernel
 from wectune.sim.discretise import _IdentityCache, discrete_system, state_space_for
 from wectune.sim.resample import simulation_step
 from wectune.sim.simulator import run_metrics, stroke_limit

@@ -3,9 +3,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from wectune.errors import ParameterError
+from wectune.series import upsample_band_limited
 
 
 def simulation_step(dt_in_s: float, dt_max_s: float) -> tuple[float, int]:
@@ -29,22 +28,4 @@ def simulation_step(dt_in_s: float, dt_max_s: float) -> tuple[float, int]:
     return dt_in_s / factor, factor
 
 
-def upsample_band_limited(values: np.ndarray, factor: int) -> np.ndarray:
-    """Trigonometric interpolation by an integer factor (spectrum zero-padded).
-
-    The signal is treated as one period of a periodic signal, as in the FFT computation of
-    the excitation force; the interpolated points past the last sample (which would wrap to
-    the first) are dropped, so the output has ``(n − 1) factor + 1`` samples and passes
-    through every input sample.
-    """
-    x = np.asarray(values, dtype=float)
-    if factor == 1:
-        return x.copy()
-    n = x.size
-    spec = np.fft.rfft(x)
-    if n % 2 == 0:
-        # The Nyquist bin stands for a cosine shared by ±fs/2: split it so the
-        # interpolation stays real and passes through the samples.
-        spec[-1] *= 0.5
-    fine = np.fft.irfft(spec, n * factor) * factor
-    return fine[: (n - 1) * factor + 1]
+__all__ = ["simulation_step", "upsample_band_limited"]

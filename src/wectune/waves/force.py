@@ -44,6 +44,7 @@ import numpy as np
 import xarray as xr
 
 from wectune.errors import ParameterError
+from wectune.series import _fourier_sum, resample  # noqa: F401 (resample: part of waves API)
 from wectune.waves.record import SeaRecord
 
 #: Relative ℓ2 norm of the excitation kernel allowed beyond its span.
@@ -51,75 +52,6 @@ KERNEL_TAIL_TOL = 1e-4
 
 #: Largest span of the excitation kernel, s (a He with a large jump has a slowly decaying tail).
 MAX_KERNEL_SPAN_S = 600.0
-
-
-def _resample_periodic(x: np.ndarray, fs_hz: float, dt_s: float) -> np.ndarray:
-    """Evaluate the trigonometric interpolant of periodic samples ``x`` on a grid of step dt_s.
-
-    The new grid starts at t = 0 and covers [0, n/fs). When n/fs is a multiple of dt_s the
-    spectrum is zero-padded or truncated (FFT); otherwise the interpolant is evaluated directly.
-    """
-    n = x.size
-    period_s = n / fs_hz
-    m_float = period_s / dt_s
-    m = int(round(m_float))
-    spec = np.fft.rfft(x)
-    if n % 2 == 0:
-        spec[-1] *= 0.5  # the Nyquist bin is shared between +/- frequencies
-    if abs(m_float - m) < 1e-9 * max(m_float, 1.0):
-        if m >= n:
-            out_spec = np.zeros(m // 2 + 1, dtype=complex)
-            out_spec[:spec.size] = spec
-        else:
-            out_spec = spec[:m // 2 + 1].copy()
-            if m % 2 == 0:
-                out_spec[-1] = 0.0  # content at the new Nyquist frequency cannot be kept
-        return np.fft.irfft(out_spec, m) * (m / n)
-    m = int(np.floor(m_float - 1e-9)) + 1
-    return _fourier_sum(spec, n, period_s, np.arange(m) * dt_s, 0.5 / dt_s)
-
-
-def _fourier_sum(spec: np.ndarray, n: int, period_s: float, t_s: np.ndarray,
-                 nyq_hz: float) -> np.ndarray:
-    """The band-limited Fourier series of ``spec`` (rfft of n samples over period_s) at t_s,
-    keeping the components below ``nyq_hz``."""
-    k = np.arange(spec.size)
-    f_k = k / period_s
-    keep = f_k < nyq_hz
-    coef = spec[keep] / n
-    coef[1:] *= 2.0
-    out = np.empty(t_s.size)
-    chunk = 4096
-    omega = 2.0 * np.pi * f_k[keep]
-    for start in range(0, t_s.size, chunk):
-        tt = t_s[start:start + chunk]
-        out[start:start + chunk] = np.real(np.exp(1j * np.outer(tt, omega)) @ coef)
-    return out
-
-
-def resample(x: np.ndarray, fs_hz: float, dt_s: float) -> np.ndarray:
-    """Band-limited resampling of a uniformly sampled record onto a step ``dt_s``.
-
-    Parameters
-    ----------
-    x : numpy.ndarray
-        Samples at ``fs_hz``.
-    fs_hz : float
-        Original sampling rate, Hz.
-    dt_s : float
-        New time step, s.
-
-    Returns
-    -------
-    numpy.ndarray
-        Samples at t = k·dt_s, 0 <= t < n/fs_hz.
-    """
-    if not (np.isfinite(dt_s) and dt_s > 0):
-        raise ParameterError(f"dt_s must be a finite number > 0, got {dt_s}")
-    x = np.asarray(x, dtype=np.float64)
-    if abs(dt_s * fs_hz - 1.0) < 1e-12:
-        return x.copy()
-    return _resample_periodic(x, fs_hz, dt_s)
 
 
 def excitation_on_fft_grid(db, omega_rad_s: np.ndarray) -> np.ndarray:
