@@ -40,3 +40,19 @@ def real_waves_dir() -> Path:
 @pytest.fixture(scope="session")
 def hebrides_dir(real_waves_dir) -> Path:
     return real_waves_dir / "hebtools-datawell-hebrides-2005"
+
+
+@pytest.fixture(scope="session")
+def db():
+    """The shipped hydrodynamic database (the paper's cylinder)."""
+    from wectune.hydro import load_database
+
+    return load_database()
+
+
+@pytest.fixture(scope="session")
+def rss(db):
+    """Its radiation state-space at the default tolerance."""
+    from wectune.hydro import radiation_state_space
+
+    return radiation_state_space(db)

@@ -1,4 +1,5 @@
-"""Fixtures of the bound tests: the shipped database, its radiation model, periodic test forces.
+"""Helpers of the bound tests: periodic test forces (the database and its radiation model are
+the session fixtures of tests/conftest.py).
 
 The bound treats its window as one period, so the test forces here hold a whole number of
 periods: a regular wave is then exactly one FFT bin.
@@ -6,26 +7,9 @@ periods: a regular wave is then exactly one FFT bin.
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import xarray as xr
 
-from wectune.hydro import load_database, radiation_state_space
-
-
-@pytest.fixture(scope="session")
-def db():
-    return load_database()
-
-
-@pytest.fixture(scope="session")
-def rss(db):
-    return radiation_state_space(db)
-
-
-def force_array(values: np.ndarray, dt_s: float) -> xr.DataArray:
-    t = dt_s * np.arange(values.size)
-    return xr.DataArray(values, coords={"time": ("time", t, {"units": "s"})}, dims="time",
-                        name="excitation_force", attrs={"units": "N"})
+from tests.sim.conftest import force_array
 
 
 def regular_force(db, period_s: float, amplitude_m: float, n_periods: int,

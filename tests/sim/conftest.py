@@ -1,4 +1,5 @@
-"""Fixtures of the simulator tests: the shipped database, its radiation model, test forces.
+"""Helpers of the simulator tests: test forces (the database and its radiation model are the
+session fixtures of tests/conftest.py).
 
 The irregular-sea force is synthesised here (deterministic bin amplitudes of a JONSWAP-like
 spectrum, random phases, times He(ω)), so that these tests depend only on the hydrodynamic
@@ -7,20 +8,8 @@ database and not on the sea-record readers.
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import xarray as xr
 
-from wectune.hydro import load_database, radiation_state_space
-
-
-@pytest.fixture(scope="session")
-def db():
-    return load_database()
-
-
-@pytest.fixture(scope="session")
-def rss(db):
-    return radiation_state_space(db)
 
 
 def force_array(values: np.ndarray, dt_s: float) -> xr.DataArray:
