@@ -8,11 +8,15 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import io
+import json
 import os
-import pickle
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from wectune.pipeline.cases import CaseSet
 from wectune.pipeline.context import DEFAULT_RADIATION_REL_TOL, load_context
@@ -81,6 +85,18 @@ def unreadable_key(spec: str) -> str:
 class ResultCache:
     """Per-record results on disk, keyed by :func:`~wectune.pipeline.identity.result_key`.
 
+    The cache folder may be writable by others than the user (a shared or planted folder),
+    so nothing read from it can execute code: an entry is plain data, two files:
+
+    - ``<key>.json``: ``{"format", "key", "blob"}``, the result key and the sha256 of the blob;
+    - ``<sha256>.npz``: the outcome's arrays (read with ``allow_pickle=False``) and its
+      manifest (identity, status, dimensions, units: JSON in a ``uint8`` member).
+
+    An entry is used only when its index names its own key, the blob's bytes hash to the
+    name the index gives, and the manifest names the key again; anything else (a damaged,
+    foreign or planted file, a pickle of an older wectune) is a miss and the record is
+    computed again. Only successful outcomes are stored.
+
     Parameters
     ----------
     folder : path, optional
@@ -88,25 +104,144 @@ class ResultCache:
         (``$XDG_CACHE_HOME/wectune/study``).
     """
 
+    #: Version of the entry layout; entries of another version are misses.
+    FORMAT = 1
+
     def __init__(self, folder: str | os.PathLike | None = None) -> None:
         self.folder = Path(folder) if folder is not None else default_cache_dir()
 
     def load(self, key: str) -> RecordOutcome | None:
-        try:
-            with open(self.folder / f"{key}.pkl", "rb") as fh:
-                outcome = pickle.load(fh)
-        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError,
-                TypeError, ValueError):
+        """The outcome cached under ``key``, or None (missing, damaged or not ours)."""
+        if not _is_hex_digest(key):
             return None
-        return outcome if isinstance(outcome, RecordOutcome) and outcome.ok else None
+        try:
+            index = json.loads((self.folder / f"{key}.json").read_text(encoding="utf-8"))
+            if not (isinstance(index, dict) and index.get("format") == self.FORMAT
+                    and index.get("key") == key and _is_hex_digest(index.get("blob"))):
+                return None
+            blob = (self.folder / f"{index['blob']}.npz").read_bytes()
+            if hashlib.sha256(blob).hexdigest() != index["blob"]:
+                return None
+            outcome = _decode_outcome(blob, key)
+        except (OSError, ValueError, KeyError, TypeError, IndexError, AttributeError,
+                UnicodeDecodeError, zipfile.BadZipFile, EOFError):
+            return None
+        return outcome if outcome.ok else None
 
     def store(self, key: str, outcome: RecordOutcome) -> None:
-        from wectune.io import write_bytes_atomic
+        """Cache a successful ``outcome`` under ``key`` (an outcome holding values that plain
+        arrays cannot represent is not cached)."""
+        from wectune.io import write_bytes_atomic, write_text_atomic
 
+        if not outcome.ok or not _is_hex_digest(key):
+            return
         try:
-            write_bytes_atomic(self.folder / f"{key}.pkl", pickle.dumps(outcome, protocol=5))
+            blob = _encode_outcome(outcome, key)
+        except _NotPlainData:
+            return
+        digest = hashlib.sha256(blob).hexdigest()
+        index = {"format": self.FORMAT, "key": key, "blob": digest}
+        try:
+            # blob first: an index never names a blob that is not complete
+            write_bytes_atomic(self.folder / f"{digest}.npz", blob)
+            write_text_atomic(self.folder / f"{key}.json", json.dumps(index))
         except OSError:
             pass  # a cache that cannot be written only costs time on the next run
+
+
+class _NotPlainData(Exception):
+    """A value the cache's plain-data format does not hold."""
+
+
+def _is_hex_digest(text) -> bool:
+    return isinstance(text, str) and len(text) == 64 and \
+        all(c in "0123456789abcdef" for c in text)
+
+
+def _plain(value):
+    """A JSON value of a scalar attribute or identity field (else :class:`_NotPlainData`)."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if value is None or isinstance(value, (str, bool, int, float)):
+        return value
+    raise _NotPlainData(type(value).__name__)
+
+
+def _encode_outcome(outcome: RecordOutcome, key: str) -> bytes:
+    arrays: dict[str, np.ndarray] = {}
+
+    def put(values) -> dict:
+        values = np.asarray(values)
+        entry = {"array": f"a{len(arrays)}", "object": values.dtype.kind == "O"}
+        if entry["object"]:
+            items = values.ravel().tolist()
+            if not all(isinstance(v, str) for v in items):
+                raise _NotPlainData("object array of non-strings")
+            values = np.array(items, dtype=str).reshape(values.shape)
+        if values.dtype.hasobject or values.dtype.kind == "V":
+            raise _NotPlainData(str(values.dtype))
+        arrays[entry["array"]] = values
+        return entry
+
+    def variables(items: dict) -> dict:
+        return {str(name): {"dims": list(dims), "attrs": {str(k): _plain(v)
+                                                          for k, v in attrs.items()},
+                            **put(values)}
+                for name, (dims, values, attrs) in items.items()}
+
+    manifest = {
+        "key": key, "record_key": outcome.key, "status": outcome.status,
+        "reason": outcome.reason, "stamp": outcome.stamp, "elapsed_s": outcome.elapsed_s,
+        "info": {str(k): _plain(v) for k, v in outcome.info.items()},
+        "variables": variables(outcome.variables),
+        "static": variables(outcome.static),
+        "detail": None,
+    }
+    if outcome.detail is not None:
+        d = outcome.detail
+        manifest["detail"] = {
+            "attrs": {str(k): _plain(v) for k, v in d.attrs.items()},
+            "data": variables({n: (v.dims, v.values, v.attrs) for n, v in d.data_vars.items()}),
+            "coords": variables({n: (v.dims, v.values, v.attrs) for n, v in d.coords.items()}),
+        }
+    text = json.dumps(manifest, allow_nan=True)
+    arrays["manifest"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def _decode_outcome(blob: bytes, key: str) -> RecordOutcome:
+    import xarray as xr
+
+    with np.load(io.BytesIO(blob), allow_pickle=False) as npz:
+        manifest = json.loads(npz["manifest"].tobytes().decode("utf-8"))
+        if manifest["key"] != key:
+            raise ValueError("cache entry of another key")
+
+        def variables(items: dict) -> dict:
+            out = {}
+            for name, entry in items.items():
+                values = npz[entry["array"]]
+                if entry["object"]:
+                    values = np.array(values.ravel().tolist(), dtype=object).reshape(
+                        values.shape)
+                out[name] = (tuple(entry["dims"]), values, dict(entry["attrs"]))
+            return out
+
+        detail = None
+        if manifest["detail"] is not None:
+            d = manifest["detail"]
+            detail = xr.Dataset(
+                {n: xr.Variable(*v) for n, v in variables(d["data"]).items()},
+                coords={n: xr.Variable(*v) for n, v in variables(d["coords"]).items()},
+                attrs=dict(d["attrs"]))
+        return RecordOutcome(key=str(manifest["record_key"]), status=str(manifest["status"]),
+                             reason=str(manifest["reason"]), stamp=str(manifest["stamp"]),
+                             info=dict(manifest["info"]),
+                             variables=variables(manifest["variables"]),
+                             static=variables(manifest["static"]), detail=detail,
+                             elapsed_s=float(manifest["elapsed_s"]))
 
 
 def default_cache_dir() -> Path:
