@@ -26,6 +26,8 @@ from wectune.pipeline.tasks import ContextSpec, RecordTask, ResultCache, execute
 
 log = logging.getLogger(__name__)
 
+#: The only interface the local cluster of a sweep listens on.
+LOOPBACK = "127.0.0.1"
 #: Whole records per dask task (see :class:`DaskExecutor`).
 DEFAULT_RECORDS_PER_TASK = 4
 
@@ -299,12 +301,16 @@ def dask_client(scheduler: str | None, n_workers: int) -> Iterator[Any]:
     # (dask's documented override); the workers keep the nanny's one-thread BLAS settings.
     with dask.config.set({"distributed.worker.profile.enabled": False,
                           "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
-        # Without a dashboard the scheduler still serves its small HTTP API, on port 8787
-        # unless told otherwise; a random port avoids the "port already in use" warning when
-        # another Dask (a notebook's, say) holds 8787.
+        # Without a dashboard the scheduler still serves its small HTTP API (no
+        # authentication), on port 8787 of every interface unless told otherwise: it listens
+        # on the loopback interface only, on a random port (no "port already in use" warning
+        # when another Dask, a notebook's say, holds 8787). The scheduler, nannies and
+        # workers listen on the loopback interface too. A cluster meant to be reached from
+        # other machines is started separately and given with --scheduler (docs/sweeps.md).
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR,
-                               scheduler_kwargs={"dashboard_address": ":0"})
+                               host=LOOPBACK, dashboard_address=None,
+                               silence_logs=logging.ERROR,
+                               scheduler_kwargs={"dashboard_address": f"{LOOPBACK}:0"})
     try:
         client = Client(cluster)
         try:
