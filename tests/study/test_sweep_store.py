@@ -198,10 +198,12 @@ def test_not_a_store(tmp_path):
 
 
 def test_leftover_temporary_files_of_a_killed_write_are_removed(tmp_path):
-    """A writer killed mid-write leaves zarr's ``*.partial`` scratch files: opening the store
-    for writing removes them (zarr would warn about them on every listing)."""
+    """A writer killed mid-write leaves zarr's ``*.partial`` scratch files: the holder of the
+    store's lock removes them when it opens the store (zarr would warn about them on every
+    listing); a reader, or a writer without the lock, changes nothing."""
     import warnings
 
+    from wectune import locking
     from wectune.study.sweep_store import SweepStore
 
     path = tmp_path / "s.zarr"
@@ -209,12 +211,47 @@ def test_leftover_temporary_files_of_a_killed_write_are_removed(tmp_path):
     stray = path / "zarr.0123456789abcdef0123456789abcdef.partial"
     stray.write_bytes(b"half a chunk")
     SweepStore(path, read_only=True)          # a reader changes nothing
+    SweepStore(path)                          # no lock held: changes nothing
     assert stray.exists()
-    with warnings.catch_warnings():
+    with locking.held(tmp_path / "other.zarr", "test") as other:
+        SweepStore(path, lock=other)          # the lock of another store does not count
+    assert stray.exists()
+    with locking.held(path, "test") as lock, warnings.catch_warnings():
         warnings.simplefilter("error")
-        store = SweepStore(path)
+        store = SweepStore(path, lock=lock)
         store.groups()
     assert not stray.exists()
+    users = path / "notes.partial"           # not zarr's pattern: never touched
+    users.write_text("mine")
+    with locking.held(path, "test") as lock:
+        SweepStore(path, lock=lock)
+    assert users.read_text() == "mine"
+
+
+def test_an_ordinary_folder_is_refused_and_nothing_deleted(tmp_path):
+    """``--store`` naming an ordinary folder: refused before anything in it is touched, even
+    files named like zarr's scratch files, lock held or not."""
+    from wectune import locking
+    from wectune.study.sweep_store import SweepStore
+
+    folder = tmp_path / "notstore"
+    (folder / "sub").mkdir(parents=True)
+    files = {folder / "sub" / "video.partial": b"v",
+             folder / "zarr.0123456789abcdef0123456789abcdef.partial": b"z",
+             folder / "x.txt": b"x"}
+    for f, data in files.items():
+        f.write_bytes(data)
+    (folder / "zarr.json").write_text('{"zarr_format": 3, "node_type": "group", '
+                                     '"attributes": {}}')
+    with locking.held(folder, "test") as lock:
+        with pytest.raises(DataError, match="not a wectune sweep store"):
+            SweepStore(folder, lock=lock)
+    (folder / "zarr.json").unlink()
+    with locking.held(folder, "test") as lock:
+        with pytest.raises(DataError, match="not a wectune sweep store"):
+            SweepStore(folder, lock=lock)
+    assert {f: f.read_bytes() for f in files} == files
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notstore"]  # lock file gone
 
 
 @pytest.mark.parametrize("protocol", [4, 5])

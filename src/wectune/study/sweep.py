@@ -32,6 +32,7 @@ from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
+from wectune import locking
 from wectune.errors import ConfigError, DataError
 from wectune.pipeline.executors import (DEFAULT_RECORDS_PER_TASK, DaskExecutor, Job,
                                         Progress)
@@ -234,7 +235,17 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
         from wectune.waves import load_record as load_fn
     context = cfg.context_spec.load()
     cfgs = [(cfg, {})] if not grid else [(apply_grid_point(cfg, p), p) for p in grid]
-    store = SweepStore(store_path)
+    # One writer per store, for the whole run (a second sweep on it refuses, naming this one).
+    with locking.held(store_path, "wectune sweep", what=f"store {store_path}") as lock:
+        return _run_locked(store_path, specs, cfgs, context, lock, executor=executor,
+                           progress=progress, flush_records=flush_records,
+                           flush_seconds=flush_seconds, load_on=load_on, load_fn=load_fn,
+                           t0=t0)
+
+
+def _run_locked(store_path, specs, cfgs, context, lock, *, executor, progress, flush_records,
+                flush_seconds, load_on, load_fn, t0) -> SweepReport:
+    store = SweepStore(store_path, lock=lock)
     before = [g.name for g in store.groups()]
     plans, new_groups = plan_groups(store, cfgs, context, code_hash())
     report = SweepReport(store=str(store_path), groups=[p.group.name for p in plans],

@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import re
 import warnings
 from pathlib import Path
 from typing import Any
@@ -94,6 +95,7 @@ class SweepGroup:
         self._capacity_cache: int | None = None
         self._arrays_cache: dict[str, zarr.Array] | None = None
         self._keys_cache: set[str] | None = None
+        self._keys_n = -1
 
     # -- reading ---------------------------------------------------------------------------
     @property
@@ -191,8 +193,12 @@ class SweepGroup:
 
         Outcomes whose key is already committed are dropped (a record is stored once).
         """
-        if self._keys_cache is None:
+        # The keys are cached with the count they belong to: an append interrupted between
+        # its commit and the cache update (Ctrl-C) is noticed and the keys read again, so a
+        # retry of the same outcomes never stores them twice.
+        if self._keys_cache is None or self._keys_n != self.n_committed:
             self._keys_cache = set(self.committed_keys())
+            self._keys_n = self.n_committed
         done = set(self._keys_cache)
         fresh: list[RecordOutcome] = []
         for o in outcomes:
@@ -218,6 +224,7 @@ class SweepGroup:
             arr[start:stop] = self._column(name, arr, fresh)
         self._commit(stop)
         self._keys_cache = done
+        self._keys_n = stop
         return len(fresh)
 
     def _column(self, name: str, arr: zarr.Array, outcomes: list[RecordOutcome]) -> np.ndarray:
@@ -303,15 +310,23 @@ class SweepStore:
     """A Zarr directory store holding one group per sweep configuration."""
 
     def __init__(self, path: str | os.PathLike, *, create: bool = True,
-                 read_only: bool = False) -> None:
+                 read_only: bool = False, lock=None) -> None:
         self.path = Path(path)
+        self.lock = lock
         if not self.path.exists():
             if not create:
                 raise DataError(f"{self.path}: no such sweep store")
             self._root = zarr.open_group(str(self.path), mode="w", zarr_format=3)
             self._root.attrs["wectune_sweep_store"] = STORE_FORMAT
             return
-        if not read_only:
+        if not is_sweep_store(self.path):
+            # Nothing in a folder that is not a wectune store is touched, not even read by
+            # zarr (which would list and warn about every file in it).
+            if (self.path / "zarr.json").is_file():
+                raise DataError(f"{self.path}: a Zarr store but not a wectune sweep store")
+            raise DataError(f"{self.path}: not a wectune sweep store (no zarr.json with "
+                            "'wectune_sweep_store' in it)")
+        if not read_only and lock is not None and lock.covers(self.path):
             self._remove_interrupted_writes()
         try:
             self._root = zarr.open_group(str(self.path), mode="r" if read_only else "r+",
@@ -328,13 +343,16 @@ class SweepStore:
     def _remove_interrupted_writes(self) -> None:
         """Delete the temporary files of writes that a kill interrupted.
 
-        Zarr writes every chunk and metadata file to ``<name>.<uuid>.partial`` and renames it
-        into place, so a killed writer can leave such files behind. They were never part of
-        the store (the commit protocol above ignores unfinished data anyway); left in place,
-        zarr warns about them on every listing. The client is the store's only writer, so
-        none can be in progress while it opens the store.
+        Zarr writes every chunk and metadata file to ``<name>.<uuid hex>.partial`` and renames
+        it into place, so a killed writer can leave such files behind. They were never part
+        of the store (the commit protocol above ignores unfinished data anyway); left in
+        place, zarr warns about them on every listing. Only the holder of the store's lock
+        (:mod:`wectune.locking`) calls this, after the folder is proven a wectune store, so
+        no other writer's file is in progress and no file of anything else is touched; only
+        names of zarr's pattern are removed.
         """
-        leftovers = [p for p in self.path.rglob("*.partial") if p.is_file()]
+        leftovers = [Path(folder, f) for folder, _, files in os.walk(self.path)
+                     for f in files if _ZARR_SCRATCH.fullmatch(f)]
         for p in leftovers:
             p.unlink(missing_ok=True)
         if leftovers:
@@ -388,6 +406,22 @@ class SweepStore:
                 return g
         raise ConfigError(f"{self.path}: no group {name_or_hash!r} "
                           f"(have {', '.join(g.name for g in groups)})")
+
+
+#: Name of zarr's scratch file of an interrupted write (``<name>.<uuid4 hex>.partial``).
+_ZARR_SCRATCH = re.compile(r".*\.[0-9a-f]{32}\.partial")
+
+
+def is_sweep_store(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a folder whose root ``zarr.json`` marks a wectune sweep store
+    (read as plain JSON)."""
+    try:
+        with open(Path(path) / "zarr.json", encoding="utf-8") as fh:
+            meta = json.load(fh)
+    except (OSError, ValueError, UnicodeDecodeError):
+        return False
+    return isinstance(meta, dict) and isinstance(meta.get("attributes"), dict) and \
+        "wectune_sweep_store" in meta["attributes"]
 
 
 def group_name(config_hash: str) -> str:
