@@ -113,11 +113,43 @@ def test_overwrite_replaces_only_a_wectune_run(tmp_path):
 
 
 def test_abandoned_and_stale_staging_folders_are_removed(tmp_path):
+    """Only the holder of ``out``'s lock cleans up, only wectune's staging folders of that
+    ``out`` whose process is gone from this host; anything else beside it is kept."""
+    import json
+    import socket
+
+    from wectune import locking
+
     run = outputs.plan_run_folder(tmp_path / "out")
+    assert (run.staging / outputs.STAGING_MARKER).is_file()
     (run.staging / "half.nc").write_text("x")
     outputs.abandon_run_folder(run)
     assert not run.staging.exists() and not (tmp_path / "out").exists()
-    stale = tmp_path / ".out.partial-999999999"
-    stale.mkdir()
-    outputs.plan_run_folder(tmp_path / "other")
-    assert not stale.exists()
+    dead = 2 ** 22 + 12345
+
+    def staging(name, marker=True, host=None):
+        path = tmp_path / name
+        path.mkdir()
+        if marker:
+            (path / outputs.STAGING_MARKER).write_text(
+                json.dumps({"host": host or socket.gethostname(), "pid": dead}))
+        return path
+
+    stale = staging(f".out.partial-{dead}")
+    stale_new = staging(f".out-20260101-120000-2.partial-{dead}")
+    unmarked = staging(f".out.partial-{dead + 1}", marker=False)    # not proven wectune's
+    elsewhere = staging(f".out.partial-{dead + 2}", host="another-host")
+    other_out = staging(f".other.partial-{dead}")                  # another --out's
+    users = tmp_path / f".out.partial-{dead + 3}"                  # a user's file
+    users.write_text("mine")
+    outputs.plan_run_folder(tmp_path / "out")                      # no lock: nothing removed
+    assert stale.exists() and stale_new.exists()
+    with locking.held(tmp_path / "other", "test") as lock:         # another out's lock
+        outputs.plan_run_folder(tmp_path / "out", lock=lock)
+    assert stale.exists()
+    with locking.held(tmp_path / "out", "test") as lock:
+        run = outputs.plan_run_folder(tmp_path / "out", lock=lock)
+    assert not stale.exists() and not stale_new.exists()
+    assert "removed" in run.note and stale.name in run.note
+    assert unmarked.exists() and elsewhere.exists() and other_out.exists()
+    assert users.read_text() == "mine"

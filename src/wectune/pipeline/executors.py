@@ -13,7 +13,9 @@ import contextlib
 import hashlib
 import itertools
 import logging
+import os
 import signal
+import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -130,7 +132,47 @@ class Progress:
 _WORKER: dict = {}
 
 
-def _worker_init(cache_folder, task_fn) -> None:
+def die_with_parent(parent_pid: int) -> None:
+    """End this process when ``parent_pid``, its parent, dies, however it dies.
+
+    A pool worker blocks on its task queue; if its driver is SIGKILLed nothing tells it to
+    stop, and it would live on holding its memory. On Linux the kernel sends the worker
+    SIGKILL when its parent dies (``prctl(PR_SET_PDEATHSIG)``); elsewhere a daemon thread
+    checks the parent every second. A parent already gone (it died before this ran) ends the
+    worker at once.
+    """
+    if _set_pdeathsig(signal.SIGKILL):
+        if os.getppid() != parent_pid:
+            os._exit(1)
+        return
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(1.0)
+        os._exit(1)
+
+    if os.getppid() != parent_pid:
+        os._exit(1)
+    threading.Thread(target=watch, name="wectune-parent-watch", daemon=True).start()
+
+
+def _set_pdeathsig(sig: int) -> bool:
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        return libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _worker_init(cache_folder, task_fn, parent_pid: int) -> None:
+    # A worker ends with its driver, even a SIGKILLed one.
+    die_with_parent(parent_pid)
     # The driver handles Ctrl-C and stops the pool; a worker must not die half-way on its own.
     # SIGTERM (a batch system ending the job, often sent to the whole process group) keeps
     # its default in a worker: the worker just ends, and the driver's handler stops the pool.
@@ -188,8 +230,11 @@ class LocalExecutor:
             self.pool = ProcessPoolExecutor(max_workers=self.jobs,
                                             mp_context=multiprocessing.get_context(method),
                                             initializer=_worker_init,
-                                            initargs=(folder, self.task_fn))
-            self.pool.submit(_noop).result()  # launch the workers now
+                                            initargs=(folder, self.task_fn, os.getpid()))
+            # launch the workers now, from this thread: PR_SET_PDEATHSIG fires when the
+            # thread that forked a worker ends, so it must be one that lives as long as the
+            # pool (the driver's main thread)
+            self.pool.submit(_noop).result()
         return self
 
     def stop(self, *, abort: bool = False) -> None:

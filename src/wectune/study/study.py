@@ -24,6 +24,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from wectune import locking
 from wectune.errors import ConfigError, DataError
 from wectune.io import write_text_atomic
 from wectune.pipeline.executors import Job, LocalExecutor, Progress
@@ -265,7 +266,13 @@ def run_study(cfg: StudyConfig, out: str | os.PathLike, *, jobs: int | None = No
 
     import wectune.study.figures  # noqa: F401  (imported before the workers fork)
 
-    run = run_folders.plan_run_folder(out, overwrite=overwrite)
+    # One run at a time into ``out``: a second study refuses, naming this one.
+    lock = locking.acquire(out, "wectune study", what=f"--out {out}")
+    try:
+        run = run_folders.plan_run_folder(out, overwrite=overwrite, lock=lock)
+    except BaseException:
+        lock.release()
+        raise
     executor = LocalExecutor(min(jobs, max(len(work), 1)),
                              cache=ResultCache() if use_cache else None)
     try:
@@ -287,6 +294,8 @@ def run_study(cfg: StudyConfig, out: str | os.PathLike, *, jobs: int | None = No
         executor.stop(abort=True)
         run_folders.abandon_run_folder(run)
         raise
+    finally:
+        lock.release()
     result.paths = {k: _rebase(v, run.staging, final) for k, v in result.paths.items()}
     result.folder = final
     result.note = run.note
