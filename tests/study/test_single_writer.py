@@ -15,7 +15,6 @@ acts on that known state (a second writer started, a SIGKILL sent) before lettin
 """
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -193,3 +192,52 @@ def test_sigkilled_study_leaves_no_worker_behind(tmp_path, fast_toml):
         for w in psutil.Process().children(recursive=True):
             if w.pid != proc.pid and "pausing.py" in " ".join(w.cmdline()):
                 w.kill()
+
+
+def _sweep(store, *extra):
+    return ["sweep", "builtin:S1", "builtin:S4", "--store", str(store), "--no-progress",
+            "--json", "--workers", "1", "--records-per-task", "1", "--commit-every", "0.01",
+            *extra]
+
+
+@pytest.mark.slow
+def test_two_sweeps_on_one_store_the_second_refuses(tmp_path):
+    pytest.importorskip("distributed")
+    from wectune.pipeline.schema import TIMING_METRICS
+    from wectune.study.sweep import open_sweep
+
+    store = tmp_path / "s.zarr"
+    proc, flag, go = _paused(tmp_path, "wectune.study.sweep_store:SweepGroup.append", "after",
+                             "", _sweep(store))
+    try:
+        _wait_paused(proc, flag, tmp_path)           # the first holds the store, mid-sweep
+        # a scratch file of a write in progress (zarr's pattern): the second must not touch it
+        scratch = store / "zarr.0123456789abcdef0123456789abcdef.partial"
+        scratch.write_bytes(b"in progress")
+        second = _wectune(tmp_path, *_sweep(store))
+        assert second.returncode == 2, second.stderr
+        lines = second.stderr.strip().splitlines()
+        assert len(lines) == 1 and "Traceback" not in second.stderr, second.stderr
+        assert f"pid {proc.pid} on " in lines[0] and "wectune sweep" in lines[0], lines[0]
+        assert scratch.read_bytes() == b"in progress"
+        scratch.unlink()
+        go.touch()
+        assert proc.wait(timeout=HANG_S) == 0, (tmp_path / "a.log").read_text()
+    finally:
+        _kill(proc)
+    ref = tmp_path / "ref.zarr"
+    single = _wectune(tmp_path, *_sweep(ref))
+    assert single.returncode == 0, single.stderr
+    a, b = open_sweep(store), open_sweep(ref)
+    assert sorted(a["record_key"].values.tolist()) == sorted(b["record_key"].values.tolist())
+    assert a.sizes["record"] == 2 and set(a["record_status"].values) == {"ok"}
+    labels = sorted(a["record"].values.tolist())
+    for name in b.data_vars:
+        if name in TIMING_METRICS or name == "record_stamp":
+            continue
+        x, y = a[name].sel(record=labels).values, b[name].sel(record=labels).values
+        if x.dtype.kind == "f":
+            np.testing.assert_array_equal(x, y, err_msg=name)   # same code, same inputs
+        else:
+            assert x.tolist() == y.tolist(), name
+    assert _hidden(tmp_path) == []
