@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -199,16 +200,22 @@ def test_ctrl_c_leaves_no_corrupt_output(tmp_path, how):
     exit code 130, no output folder, no staging folder left."""
     out = tmp_path / "out"
     env = dict(os.environ, WECTUNE_CACHE_DIR=str(tmp_path / "cache"))
-    proc = subprocess.Popen([sys.executable, "-m", "wectune", "study", "--out", str(out),
-                             "--no-progress", "--jobs", "2"], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    # The study pauses once its first record is back, the others still running on its pool
+    # (tests/study/pausing.py): the signal lands mid-study whatever the machine's speed.
+    flag, go = tmp_path / "paused", tmp_path / "go"
+    pausing = str(Path(__file__).with_name("pausing.py"))
+    proc = subprocess.Popen([sys.executable, pausing, str(flag), str(go),
+                             "wectune.pipeline.executors:Progress.advance", "after", "", "--",
+                             "study", "--out", str(out), "--no-progress", "--jobs", "2"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             preexec_fn=_default_sigint, start_new_session=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list(tmp_path.glob(".out.partial-*")):
+    deadline = time.monotonic() + 300   # a safety net for a hung study, not a synchronisation
+    while not flag.exists():
         if proc.poll() is not None:
             pytest.fail(f"study ended before it could be interrupted: {proc.communicate()}")
-        time.sleep(0.05)
-    time.sleep(0.5)  # inside the record runs
+        if time.monotonic() > deadline:
+            pytest.fail("the study ran no record within 300 s")
+        time.sleep(0.02)
     if how == "ctrl-c":
         proc.send_signal(signal.SIGINT)
     elif how == "sigterm":

@@ -6,6 +6,10 @@
   record still ends in the store exactly once;
 - a client interrupted (SIGINT, and SIGKILL of its whole process group) and re-run: every
   record exactly once, values identical to the uninterrupted run;
+
+Interruptions land on an event, not after a delay: the client runs through
+``tests/study/pausing.py`` and pauses after its first commit, with fewer records submitted
+than the sweep has, so it is mid-way whatever the machine's speed.
 - an unreadable record is stored with its reason and the others complete.
 
 Every process a test starts is killed at its end; ports are free ones picked at run time.
@@ -37,8 +41,12 @@ PYTHON = sys.executable
 DASK = str(Path(sys.executable).with_name("dask"))
 #: Metrics that measure the machine, not the physics (excluded from equality checks).
 TIMING_VARS = set(TIMING_METRICS)
-#: Records of the interruption and worker-loss tests (the sweep must outlast a kill).
+#: Records of the interruption and worker-loss tests.
 N_SUBSET = 24
+#: Records in flight at most in those tests (``--window``): fewer than N_SUBSET, so a client
+#: paused after its first commit is mid-way by construction.
+WINDOW = 8
+PAUSING = str(Path(__file__).with_name("pausing.py"))
 
 pytestmark = pytest.mark.slow
 
@@ -83,18 +91,6 @@ def _committed(store: Path) -> int:
         return sum(int(g.attrs["wectune_sweep"]["n_committed"]) for _, g in root.groups())
     except Exception:  # noqa: BLE001 - store not created yet
         return 0
-
-
-def _wait_committed(store: Path, at_least: int, proc: subprocess.Popen, timeout: float) -> int:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        n = _committed(store)
-        if n >= at_least:
-            return n
-        if proc.poll() is not None:
-            pytest.fail(f"sweep exited early with code {proc.returncode}")
-        time.sleep(0.05)
-    pytest.fail(f"no {at_least} committed records within {timeout} s")
 
 
 def _sweep_cli(specs: list[str], store: Path, *extra: str) -> list[str]:
@@ -196,26 +192,49 @@ def test_hebrides_sweep_equals_serial_study_runner(reference, cfg, hebrides_spec
     assert got["cwr_mean"] == pytest.approx(expect, rel=1e-12)
 
 
+def _paused_sweep_cli(specs: list[str], store: Path, flag: Path, go: Path,
+                     *extra: str) -> list[str]:
+    """The sweep client of :func:`_sweep_cli`, pausing right after its first commit until
+    ``go`` exists (``tests/study/pausing.py``), with at most WINDOW records ever submitted
+    before it pauses: whatever the machine's speed, the sweep is mid-way while paused."""
+    cli = _sweep_cli(specs, store, "--window", str(WINDOW), *extra)
+    return [PYTHON, PAUSING, str(flag), str(go), "wectune.study.sweep_store:SweepGroup.append",
+            "after", "", "--", *cli[3:]]
+
+
+def _wait_paused(flag: Path, proc: subprocess.Popen, log: Path) -> None:
+    deadline = time.monotonic() + 300   # a safety net for a hung client, not a synchronisation
+    while not flag.exists():
+        if proc.poll() is not None:
+            pytest.fail(f"sweep exited with code {proc.returncode} before its first commit: "
+                        + log.read_text())
+        if time.monotonic() > deadline:
+            pytest.fail("no commit within 300 s")
+        time.sleep(0.02)
+
+
 @pytest.mark.parametrize("how", ["sigint", "sigkill"])
 def test_interrupted_client_rerun_gives_every_record_once(tmp_path, reference, hebrides_specs,
                                                           how):
     ref_store, _ = reference
     specs = hebrides_specs[:N_SUBSET]
     store = tmp_path / "s.zarr"
-    proc = _start(_sweep_cli(specs, store, "--workers", "2"), tmp_path / "client.log")
+    flag, go, log = tmp_path / "paused", tmp_path / "go", tmp_path / "client.log"
+    proc = _start(_paused_sweep_cli(specs, store, flag, go, "--workers", "2"), log)
     try:
-        n_at_kill = _wait_committed(store, 1, proc, timeout=240)
+        _wait_paused(flag, proc, log)          # the event: first commit done, client paused
+        n_at_kill = _committed(store)
         if how == "sigint":
             proc.send_signal(signal.SIGINT)    # Ctrl-C: commits what arrived, then exits
             proc.wait(timeout=60)
-            assert proc.returncode == 130, (tmp_path / "client.log").read_text()
+            assert proc.returncode == 130, log.read_text()
         else:
             os.killpg(proc.pid, signal.SIGKILL)  # client and its workers die at once
             proc.wait(timeout=30)
     finally:
         _kill_group(proc)
     n_after = _committed(store)
-    assert n_at_kill <= n_after < N_SUBSET, "the sweep was not interrupted mid-way"
+    assert 1 <= n_at_kill <= n_after <= WINDOW < N_SUBSET
 
     rerun = subprocess.run(_sweep_cli(specs, store, "--workers", "2"), capture_output=True,
                            text=True, env=_env(), timeout=300)
@@ -244,16 +263,16 @@ def test_worker_killed_mid_sweep_every_record_once(tmp_path, reference, hebrides
                            "--no-dashboard", "--death-timeout", "60",
                            "--name", f"w{i}"], tmp_path / f"worker{i}.log") for i in range(2)]
         procs.extend(workers)
-        client = _start(_sweep_cli(specs, store, "--scheduler", address),
-                        tmp_path / "client.log")
+        flag, go, log = tmp_path / "paused", tmp_path / "go", tmp_path / "client.log"
+        client = _start(_paused_sweep_cli(specs, store, flag, go, "--scheduler", address), log)
         procs.append(client)
-        n_at_kill = _wait_committed(store, 1, client, timeout=240)
+        _wait_paused(flag, client, log)           # at most WINDOW of the records submitted
         _kill_group(workers[0])                   # SIGKILL: no goodbye to the scheduler
-        assert n_at_kill < N_SUBSET, "the sweep ended before the worker was killed"
+        go.touch()                                # the client goes on with one worker
         client.wait(timeout=300)
-        log = (tmp_path / "client.log").read_text()
-        assert client.returncode == 0, log
-        run = json.loads(log[log.index("{"):])["run"]
+        assert client.returncode == 0, log.read_text()
+        text = log.read_text()
+        run = json.loads(text[text.index("{"):])["run"]
         assert run["n_lost"] == 0
         assert run["n_done"] + run["n_failed"] == N_SUBSET
     finally:
