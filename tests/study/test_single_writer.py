@@ -101,6 +101,13 @@ def _study(fast_toml, out, *extra):
 
 def test_two_studies_on_one_out_the_second_refuses(tmp_path, fast_toml):
     out = tmp_path / "out"
+    # folders beside --out named like staging folders but not proven a stale one of this
+    # --out's: another name's, and one of this name without wectune's marker; never removed
+    dead = 2 ** 22 + 12345
+    foreign = [tmp_path / f".thesis.partial-{dead}", tmp_path / f".out.partial-{dead}"]
+    for path in foreign:
+        path.mkdir()
+        (path / "chapter.tex").write_text("mine")
     proc, flag, go = _paused(tmp_path, "wectune.study.outputs:commit_run_folder", "before",
                              "", _study(fast_toml, out))
     try:
@@ -117,7 +124,28 @@ def test_two_studies_on_one_out_the_second_refuses(tmp_path, fast_toml):
         _kill(proc)
     assert (out / "provenance.json").is_file() and (out / "results.nc").is_file()
     assert not any(p.name.startswith("out-") for p in tmp_path.iterdir())
-    assert _hidden(out) == [] and _hidden(tmp_path) == []
+    assert _hidden(out) == [] and _hidden(tmp_path) == sorted(p.name for p in foreign)
+    assert all((p / "chapter.tex").read_text() == "mine" for p in foreign)
+
+
+def test_sweep_on_an_ordinary_folder_deletes_nothing(tmp_path, capsys):
+    """``wectune sweep builtin:S1 --store notstore`` on a folder of the user's: one line,
+    exit 2, every file kept (even one named like a scratch file)."""
+    pytest.importorskip("distributed")
+    from wectune.cli import main
+
+    folder = tmp_path / "notstore"
+    (folder / "sub").mkdir(parents=True)
+    files = {folder / "sub" / "video.partial": b"video",
+             folder / "sub" / "x.0123456789abcdef0123456789abcdef.partial": b"x",
+             folder / "notes.txt": b"notes"}
+    for path, data in files.items():
+        path.write_bytes(data)
+    assert main(["sweep", "builtin:S1", "--store", str(folder), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a wectune sweep store" in err[0], err
+    assert {p: p.read_bytes() for p in files} == files
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notstore"]
 
 
 def _first_run(tmp_path, fast_toml, out) -> str:
