@@ -86,3 +86,23 @@ def test_in_one_process_the_lock_is_exclusive_too(tmp_path):
     assert not lock.held and not lock.covers(tmp_path / "t")
     with locking.held(tmp_path / "t", "third"):
         pass
+
+
+def test_without_flock_the_holders_pid_decides(tmp_path, monkeypatch):
+    """A file system without flock: a lock of a live process here, or of another host, is
+    respected; one of a process gone from this host is stale."""
+    monkeypatch.setattr(locking, "_flock", lambda fd: None)
+    target = tmp_path / "s.zarr"
+    path = locking.lock_path(target)
+    here = socket.gethostname()
+    for holder, refused in [({"pid": os.getppid(), "host": here}, True),
+                            ({"pid": 2 ** 22 + 12345, "host": "another-host"}, True),
+                            ({"pid": 2 ** 22 + 12345, "host": here}, False)]:
+        path.write_text(json.dumps({**holder, "command": "old"}))
+        if refused:
+            with pytest.raises(locking.LockHeld, match=f"pid {holder['pid']} on "
+                                                       f"{holder['host']}"):
+                locking.acquire(target, "new")
+        else:
+            with locking.held(target, "new") as lock:
+                assert lock.previous["pid"] == holder["pid"]
