@@ -142,13 +142,22 @@ def acquire(target: str | os.PathLike, command: str, *, what: str = "") -> RunLo
     """
     target = Path(target)
     path = lock_path(target)
-    path.parent.mkdir(parents=True, exist_ok=True)
     name = what or str(target)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{name}: cannot create its folder {path.parent} "
+                          f"({exc.strerror or exc})") from None
     holder = {"host": socket.gethostname(), "pid": os.getpid(), "command": command,
               "target": str(target.absolute()),
               "started": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
     for _ in range(100):
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o644)
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o644)
+        except OSError as exc:
+            raise ConfigError(f"{name}: cannot create its lock file {path} "
+                              f"({exc.strerror or exc}); the folder holding it must be "
+                              "writable") from None
         try:
             locked = _flock(fd)
             if locked is False:

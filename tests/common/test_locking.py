@@ -106,3 +106,14 @@ def test_without_flock_the_holders_pid_decides(tmp_path, monkeypatch):
         else:
             with locking.held(target, "new") as lock:
                 assert lock.previous["pid"] == holder["pid"]
+
+
+def test_a_lock_file_that_cannot_be_created_is_a_user_error(tmp_path, monkeypatch):
+    from wectune.errors import ConfigError
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(locking.os, "open", refuse)
+    with pytest.raises(ConfigError, match=r"cannot create its lock file .*Permission denied"):
+        locking.acquire(tmp_path / "s.zarr", "wectune sweep", what="store s.zarr")
