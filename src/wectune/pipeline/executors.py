@@ -13,7 +13,9 @@ import contextlib
 import hashlib
 import itertools
 import logging
+import os
 import signal
+import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -26,6 +28,8 @@ from wectune.pipeline.tasks import ContextSpec, RecordTask, ResultCache, execute
 
 log = logging.getLogger(__name__)
 
+#: The only interface the local cluster of a sweep listens on.
+LOOPBACK = "127.0.0.1"
 #: Whole records per dask task (see :class:`DaskExecutor`).
 DEFAULT_RECORDS_PER_TASK = 4
 
@@ -128,7 +132,47 @@ class Progress:
 _WORKER: dict = {}
 
 
-def _worker_init(cache_folder, task_fn) -> None:
+def die_with_parent(parent_pid: int) -> None:
+    """End this process when ``parent_pid``, its parent, dies, however it dies.
+
+    A pool worker blocks on its task queue; if its driver is SIGKILLed nothing tells it to
+    stop, and it would live on holding its memory. On Linux the kernel sends the worker
+    SIGKILL when its parent dies (``prctl(PR_SET_PDEATHSIG)``); elsewhere a daemon thread
+    checks the parent every second. A parent already gone (it died before this ran) ends the
+    worker at once.
+    """
+    if _set_pdeathsig(signal.SIGKILL):
+        if os.getppid() != parent_pid:
+            os._exit(1)
+        return
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(1.0)
+        os._exit(1)
+
+    if os.getppid() != parent_pid:
+        os._exit(1)
+    threading.Thread(target=watch, name="wectune-parent-watch", daemon=True).start()
+
+
+def _set_pdeathsig(sig: int) -> bool:
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        return libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _worker_init(cache_folder, task_fn, parent_pid: int) -> None:
+    # A worker ends with its driver, even a SIGKILLed one.
+    die_with_parent(parent_pid)
     # The driver handles Ctrl-C and stops the pool; a worker must not die half-way on its own.
     # SIGTERM (a batch system ending the job, often sent to the whole process group) keeps
     # its default in a worker: the worker just ends, and the driver's handler stops the pool.
@@ -186,8 +230,11 @@ class LocalExecutor:
             self.pool = ProcessPoolExecutor(max_workers=self.jobs,
                                             mp_context=multiprocessing.get_context(method),
                                             initializer=_worker_init,
-                                            initargs=(folder, self.task_fn))
-            self.pool.submit(_noop).result()  # launch the workers now
+                                            initargs=(folder, self.task_fn, os.getpid()))
+            # launch the workers now, from this thread: PR_SET_PDEATHSIG fires when the
+            # thread that forked a worker ends, so it must be one that lives as long as the
+            # pool (the driver's main thread)
+            self.pool.submit(_noop).result()
         return self
 
     def stop(self, *, abort: bool = False) -> None:
@@ -299,12 +346,16 @@ def dask_client(scheduler: str | None, n_workers: int) -> Iterator[Any]:
     # (dask's documented override); the workers keep the nanny's one-thread BLAS settings.
     with dask.config.set({"distributed.worker.profile.enabled": False,
                           "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
-        # Without a dashboard the scheduler still serves its small HTTP API, on port 8787
-        # unless told otherwise; a random port avoids the "port already in use" warning when
-        # another Dask (a notebook's, say) holds 8787.
+        # Without a dashboard the scheduler still serves its small HTTP API (no
+        # authentication), on port 8787 of every interface unless told otherwise: it listens
+        # on the loopback interface only, on a random port (no "port already in use" warning
+        # when another Dask, a notebook's say, holds 8787). The scheduler, nannies and
+        # workers listen on the loopback interface too. A cluster meant to be reached from
+        # other machines is started separately and given with --scheduler (docs/sweeps.md).
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR,
-                               scheduler_kwargs={"dashboard_address": ":0"})
+                               host=LOOPBACK, dashboard_address=None,
+                               silence_logs=logging.ERROR,
+                               scheduler_kwargs={"dashboard_address": f"{LOOPBACK}:0"})
     try:
         client = Client(cluster)
         try:
