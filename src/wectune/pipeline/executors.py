@@ -456,6 +456,7 @@ class DaskExecutor:
         inflight: dict[str, tuple[Any, list[Job]]] = {}
         n_records = 0         # records in flight
         exhausted = False     # every job has been submitted
+        rewaits: dict[str, int] = {}   # times a future whose result was lost was waited for again
         ac = as_completed()
 
         def top_up(force: bool = False) -> None:
@@ -500,6 +501,13 @@ class DaskExecutor:
                         with contextlib.suppress(Exception):
                             by_key[f.key] = f.result()
                 for fut in done:
+                    if fut.key not in by_key and fut.status in ("lost", "pending") \
+                            and rewaits.get(fut.key, 0) <= self.retries:
+                        # Its result lived on a worker that died after the task finished:
+                        # the scheduler computes it again for this future, so wait again.
+                        rewaits[fut.key] = rewaits.get(fut.key, 0) + 1
+                        ac.add(fut)
+                        continue
                     _, members = inflight.pop(fut.key)
                     n_records -= len(members)
                     outcomes = by_key.get(fut.key)
