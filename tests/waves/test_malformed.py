@@ -90,3 +90,24 @@ def test_missing_time_steps_filled_or_refused(tmp_path):
     path.write_text("\n".join(f"{a} {b}" for a, b in zip(t[keep], z[keep])))
     with pytest.raises(DataError, match="missing_samples"):
         load_record(str(path))
+
+
+@pytest.mark.parametrize("damage", ["truncated", "bit flipped", "not deflate"])
+def test_damaged_gzip_is_a_data_error_naming_the_file(tmp_path, damage):
+    """Every way a gzip member can be damaged ends in a DataError naming the file, never in
+    zlib's own error."""
+    import gzip
+
+    from wectune.errors import DataError
+    from wectune.waves import load_record
+
+    body = "time,z\n" + "".join(f"{i / 1.28},{(i % 7) * 0.1}\n" for i in range(3000))
+    data = gzip.compress(body.encode())
+    blob = {"truncated": data[: len(data) // 2],
+            "bit flipped": data[:40] + bytes([data[40] ^ 0xFF]) + data[41:],
+            "not deflate": b"\x1f\x8b" + bytes(range(200))}[damage]
+    path = tmp_path / "rec.csv.gz"
+    path.write_bytes(blob)
+    with pytest.raises(DataError) as info:
+        load_record(str(path))
+    assert str(path) in str(info.value) and "damaged gzip" in str(info.value)

@@ -96,3 +96,22 @@ def test_sweep_runs_a_bare_text_file_with_its_rate(bare_text, tmp_path, capsys):
     assert main(["sweep", str(toml), f"{bare_text}#foo=1", "--store", str(store),
                  "--workers", "1"]) == 2
     assert "unknown option 'foo'" in capsys.readouterr().err
+
+
+def test_block_0_of_a_file_a_sample_short_is_the_whole_file(hebrides_dir):
+    """A 30-minute Waverider file a sample or two short of 1800 s: `records` lists it as one
+    usable record, and `#block=0` gives that record (one rule for both)."""
+    from wectune.waves.readers import list_records
+
+    short = [p for p in sorted(hebrides_dir.glob("*.raw"))
+             if load_record(str(p)).n_samples < 2304]
+    assert short, "the shared Hebrides folder has files just short of 1800 s"
+    path = short[0]
+    whole = load_record(str(path))
+    block = load_record(f"{path}#block=0")
+    np.testing.assert_array_equal(block.elevation_m, whole.elevation_m)
+    assert block.source == f"{path}#block=0"
+    (row,) = list_records(str(path))
+    assert row["usable"] and row["n_samples"] == whole.n_samples
+    with pytest.raises(ConfigError, match="block=1 out of range"):
+        load_record(f"{path}#block=1")

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import gzip
+import zlib
 import re
 from pathlib import Path
 
@@ -72,7 +73,7 @@ def _read_text(path: Path) -> str:
     if raw[:2] == b"\x1f\x8b":
         try:
             raw = gzip.decompress(raw)
-        except (OSError, EOFError) as exc:
+        except (OSError, EOFError, zlib.error) as exc:
             raise DataError(f"{path}: damaged gzip data ({exc})") from None
     try:
         return raw.decode("utf-8")
@@ -537,6 +538,14 @@ def block_bounds(n: int, fs_hz: float, block_s: float) -> list[tuple[int, int]]:
     return [(k * size, (k + 1) * size) for k in range(n // size)]
 
 
+def file_blocks(n: int, fs_hz: float, block_s: float) -> list[tuple[int, int]]:
+    """The blocks a file is cut into: its whole blocks of ``block_s`` seconds, or, when it is
+    shorter than one block (a 30-minute buoy file a sample or two short of 1800 s, say), the
+    whole file as its one block. The one rule of ``path#block=N``, :func:`split_blocks` and
+    :func:`list_records`."""
+    return block_bounds(n, fs_hz, block_s) or [(0, n)]
+
+
 def split_blocks(path, block_s: float = DEFAULT_BLOCK_S, fs=None, units=None, column=None,
                  qc: QCSettings = DEFAULT_QC) -> list[SeaRecord | DataError]:
     """All consecutive blocks of a file, each a record or the DataError that refused it.
@@ -545,7 +554,7 @@ def split_blocks(path, block_s: float = DEFAULT_BLOCK_S, fs=None, units=None, co
     :func:`list_records`). A file shorter than one block gives one record of the whole file.
     """
     raw = read_series(path, fs=fs, units=units, column=column)
-    bounds = block_bounds(raw.n, raw.fs_hz, block_s) or [(0, raw.n)]
+    bounds = file_blocks(raw.n, raw.fs_hz, block_s)
     out: list[SeaRecord | DataError] = []
     for i, (a, b) in enumerate(bounds):
         try:
@@ -575,7 +584,7 @@ def load_file(path, block=None, block_s=None, fs=None, units=None, column=None,
     except ValueError:
         raise ConfigError(f"{path}: block={block!r} is not an integer") from None
     length = _opt_float(block_s, "block_s", path) or DEFAULT_BLOCK_S
-    bounds = block_bounds(raw.n, raw.fs_hz, length)
+    bounds = file_blocks(raw.n, raw.fs_hz, length)
     if not 0 <= index < len(bounds):
         raise ConfigError(f"{path}: block={index} out of range: the file holds {len(bounds)} "
                           f"whole block(s) of {length:g} s")
@@ -629,7 +638,7 @@ def list_records(path, block_s: float = DEFAULT_BLOCK_S, qc: QCSettings = DEFAUL
             rows.append({"spec": str(f), "file": str(f), "block": None, "usable": False,
                          "reason": str(exc)})
             continue
-        bounds = block_bounds(raw.n, raw.fs_hz, block_s) or [(0, raw.n)]
+        bounds = file_blocks(raw.n, raw.fs_hz, block_s)
         single = len(bounds) == 1 and bounds[0] == (0, raw.n)
         invalid_all = np.zeros(raw.n, dtype=bool)
         for m in raw.bad.values():
