@@ -31,33 +31,17 @@ import sys  # noqa: E402
 import warnings  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-FS_HZ = 1.28
-DURATION_S = 1800.0
 HEBRIDES = (Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real-waves"
             / "hebtools-datawell-hebrides-2005" / "buoy}2005-07-01T00h00Z.raw")
 
 
 def synthetic_force(db, seed: int = 7) -> xr.DataArray:
     """Excitation force of a JONSWAP sea (Hs 3 m, ωp 0.6 rad/s), FFT synthesis at 1.28 Hz."""
-    dt = 1.0 / FS_HZ
-    n = int(round(DURATION_S * FS_HZ))
-    omega = 2 * np.pi * np.fft.rfftfreq(n, dt)
-    band = (omega > 0.2) & (omega < 3.5)
-    wp, hs, gamma = 0.6, 3.0, 3.3
-    w = omega[band]
-    sigma = np.where(w <= wp, 0.07, 0.09)
-    dens = (wp / w) ** 5 * np.exp(-1.25 * (wp / w) ** 4) * gamma ** np.exp(
-        -((w - wp) ** 2) / (2 * sigma**2 * wp**2))
-    dens *= (hs / 4) ** 2 / np.trapezoid(dens, w)
-    spec = np.zeros(omega.size, dtype=complex)
-    rng = np.random.default_rng(seed)
-    spec[band] = (np.sqrt(2 * dens * omega[1]) * db.excitation_N_per_m(w)
-                  * np.exp(1j * rng.uniform(0, 2 * np.pi, w.size)) * n / 2)
-    t = dt * np.arange(n)
-    return xr.DataArray(np.fft.irfft(spec, n), coords={"time": t}, dims="time")
+    from bench_sim import synthetic_force as jonswap_force
+
+    return jonswap_force(db, seed, hs=3.0, wp=0.6)
 
 
 def load_force(db, spec: str | None) -> tuple[xr.DataArray, str]:

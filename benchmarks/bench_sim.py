@@ -35,13 +35,14 @@ FS_HZ = 1.28
 DURATION_S = 1800.0
 
 
-def synthetic_force(db, seed: int = 7) -> xr.DataArray:
-    """Excitation force of a JONSWAP sea (Hs 2 m, ωp 0.8 rad/s), FFT synthesis at 1.28 Hz."""
+def synthetic_force(db, seed: int = 7, hs: float = 2.0, wp: float = 0.8) -> xr.DataArray:
+    """Excitation force of a JONSWAP sea (Hs ``hs`` m, ωp ``wp`` rad/s; default 2 m,
+    0.8 rad/s), FFT synthesis at 1.28 Hz."""
     dt = 1.0 / FS_HZ
     n = int(round(DURATION_S * FS_HZ))
     omega = 2 * np.pi * np.fft.rfftfreq(n, dt)
     band = (omega > 0.2) & (omega < 3.5)
-    wp, hs, gamma = 0.8, 2.0, 3.3
+    gamma = 3.3
     w = omega[band]
     sigma = np.where(w <= wp, 0.07, 0.09)
     dens = (wp / w) ** 5 * np.exp(-1.25 * (wp / w) ** 4) * gamma ** np.exp(

@@ -69,3 +69,57 @@ def user_cache_dir() -> Path:
         return Path(env)
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "wectune"
+
+
+def cached_arrays(kind: str, key_parts, compute) -> dict:
+    """Arrays kept in :func:`user_cache_dir` under ``kind/``, computed on a miss.
+
+    For results that are costly to compute and a pure function of their inputs (a radiation
+    fit, a discretisation). The entry is a ``.npz`` read with ``allow_pickle=False`` (data,
+    never code), keyed by the sha256 of ``key_parts`` (bytes or text: every input and the
+    source of the computation) and of the numpy and scipy versions. A missing, unreadable or
+    incomplete entry is computed again; one that cannot be written only costs the computation
+    next time.
+
+    Parameters
+    ----------
+    kind : str
+        Sub-folder of the cache.
+    key_parts : iterable of bytes or str
+    compute : callable
+        ``compute() -> dict`` of name -> array (or scalar) on a miss.
+
+    Returns
+    -------
+    dict
+        name -> ndarray, the same values whether computed or read.
+    """
+    import hashlib
+    import io as _io
+    from importlib import metadata
+
+    import numpy as np
+
+    h = hashlib.sha256()
+    for part in key_parts:
+        h.update(part if isinstance(part, bytes) else str(part).encode())
+        h.update(b"\0")
+    for package in ("numpy", "scipy"):
+        try:
+            h.update(f"{package}={metadata.version(package)}".encode())
+        except metadata.PackageNotFoundError:
+            pass
+    path = user_cache_dir() / kind / f"{h.hexdigest()}.npz"
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            return {name: f[name] for name in f.files}
+    except (OSError, KeyError, ValueError):
+        pass
+    arrays = {name: np.asarray(value) for name, value in compute().items()}
+    buf = _io.BytesIO()
+    np.savez(buf, **arrays)
+    try:
+        write_bytes_atomic(path, buf.getvalue())
+    except OSError:
+        pass
+    return arrays

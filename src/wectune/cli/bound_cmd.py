@@ -15,19 +15,6 @@ _JSON_KEYS = ("mean_power_W", "cwr", "energy_absorbed_J", "max_force_N", "max_ex
               "dual_bound_W", "duality_gap_rel", "max_violation_rel")
 
 
-def _limit(text: str, option: str, unit: str) -> float | None:
-    """A positive limit, or ``none``."""
-    if text.strip().lower() in ("none", "inf", "off"):
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        fail(f"{option} must be a number in {unit} or 'none', got {text!r}")
-    if not (math.isfinite(value) and value > 0):
-        fail(f"{option} must be positive and finite (or 'none'), got {text!r}")
-    return value
-
-
 def _bound(
     record: str = typer.Argument(..., help=RECORD_HELP),
     fmax: str = typer.Option("5e5", "--fmax", help="PTO force limit |fp| <= FMAX, N, or "
@@ -44,8 +31,10 @@ def _bound(
                                             "this netCDF."),
 ) -> None:
     """The constrained optimum: the most power any PTO force within the limits absorbs."""
-    fmax_N = _limit(fmax, "--fmax", "N")
-    xmax_m = _limit(xmax, "--xmax", "m")
+    from wectune.pipeline.cases import parse_limit
+
+    fmax_N = parse_limit(fmax, where="--fmax", what="a force in N")
+    xmax_m = parse_limit(xmax, where="--xmax", what="a stroke in m")
     if window_s is not None and not (math.isfinite(window_s) and window_s > 0):
         fail(f"--window-s must be positive, got {window_s!r}")
     if out is not None and out.suffix != ".nc":

@@ -243,8 +243,11 @@ def parse_controller(text: str, *, where: str = "--controller") -> str:
     return key
 
 
-def parse_fmax(value: Any, *, where: str = "--fmax") -> float | None:
-    """A force limit: a positive force in N, or ``none``/``inf``/``off`` for none."""
+def parse_limit(value: Any, *, where: str, what: str) -> float | None:
+    """A limit: a positive finite number, or ``none``/``inf``/``off`` (or None) for none.
+
+    ``what`` names the quantity in errors (``"a force in N"``, ``"a stroke in m"``).
+    """
     if value is None:
         return None
     if isinstance(value, str):
@@ -253,14 +256,18 @@ def parse_fmax(value: Any, *, where: str = "--fmax") -> float | None:
         try:
             value = float(value)
         except ValueError:
-            raise ParameterError(f"{where} must be a force in N or 'none', got {value!r}") \
-                from None
+            raise ParameterError(f"{where} must be {what} or 'none', got {value!r}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{where} must be a force in N or 'none', got {value!r}")
+        raise ParameterError(f"{where} must be {what} or 'none', got {value!r}")
     value = float(value)
     if not (math.isfinite(value) and value > 0):
         raise ParameterError(f"{where} must be positive and finite (or 'none'), got {value!r}")
     return value
+
+
+def parse_fmax(value: Any, *, where: str = "--fmax") -> float | None:
+    """A force limit: a positive force in N, or ``none``/``inf``/``off`` for none."""
+    return parse_limit(value, where=where, what="a force in N")
 
 
 def parse_param(text: str, *, where: str = "--param") -> tuple[str, Any]:

@@ -116,47 +116,25 @@ def fitted_state_space(db, rel_tol: float):
     """The radiation state-space of ``db`` at ``rel_tol``, fitted once per database content.
 
     The fit (a Hankel SVD) costs more than the rest of a short command, so its result is kept
-    in :func:`wectune.io.user_cache_dir` as plain arrays (``.npz``, no pickle), keyed by the
-    database's content, the tolerance, the source of the fit and the versions of numpy and
-    scipy. A cached fit is bit-identical to a new one; a missing, unreadable or foreign file
-    is fitted again.
+    by :func:`wectune.io.cached_arrays`, keyed by the database's content, the tolerance and
+    the source of the fit. A cached fit is bit-identical to a new one; a missing, unreadable
+    or foreign file is fitted again.
     """
-    import hashlib
-    import json
-
-    import numpy as np
-    import scipy
-
     import wectune.hydro.kernels as kernels
     import wectune.hydro.statespace as statespace
     from wectune.hydro.statespace import RadiationStateSpace, radiation_state_space
-    from wectune.io import user_cache_dir, write_bytes_atomic
+    from wectune.io import cached_arrays
 
-    code = hashlib.sha256(Path(statespace.__file__).read_bytes()
-                          + Path(kernels.__file__).read_bytes()).hexdigest()
-    key = hashlib.sha256(json.dumps({
-        "database": db.content_hash(), "rel_tol": rel_tol, "code": code,
-        "numpy": np.__version__, "scipy": scipy.__version__}, sort_keys=True).encode()
-    ).hexdigest()
-    path = user_cache_dir() / "statespace" / f"{key}.npz"
-    names = ("A", "B", "C", "order", "fit_error", "dt_s", "duration_s")
-    try:
-        with np.load(path, allow_pickle=False) as f:
-            return RadiationStateSpace(f["A"], f["B"], f["C"], int(f["order"]),
-                                       float(f["fit_error"]), float(f["dt_s"]),
-                                       float(f["duration_s"]))
-    except (OSError, KeyError, ValueError):
-        pass
-    rss = radiation_state_space(db, rel_tol=rel_tol)
-    import io
+    def fit() -> dict:
+        rss = radiation_state_space(db, rel_tol=rel_tol)
+        return {n: getattr(rss, n) for n in ("A", "B", "C", "order", "fit_error", "dt_s",
+                                             "duration_s")}
 
-    buf = io.BytesIO()
-    np.savez(buf, **{n: np.asarray(getattr(rss, n)) for n in names})
-    try:
-        write_bytes_atomic(path, buf.getvalue())
-    except OSError:
-        pass  # a cache that cannot be written only costs the fit next time
-    return rss
+    f = cached_arrays("statespace", [Path(statespace.__file__).read_bytes(),
+                                     Path(kernels.__file__).read_bytes(), db.content_hash(),
+                                     repr(float(rel_tol))], fit)
+    return RadiationStateSpace(f["A"], f["B"], f["C"], int(f["order"]), float(f["fit_error"]),
+                               float(f["dt_s"]), float(f["duration_s"]))
 
 
 def characteristic_width_m(db) -> float:

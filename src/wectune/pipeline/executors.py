@@ -287,13 +287,6 @@ class LocalExecutor:
             self.stop(abort=True)
             raise
 
-    def map(self, fn: Callable, *iterables) -> list:
-        """``[fn(*args) ...]`` on the workers (or here): independent side work such as the
-        figures."""
-        if self.pool is None:
-            return [fn(*args) for args in zip(*iterables)]
-        return list(self.pool.map(fn, *iterables))
-
     def submit(self, fn: Callable, *args):
         """A future of ``fn(*args)`` (``concurrent.futures`` interface, for the figures)."""
         if self.pool is None:

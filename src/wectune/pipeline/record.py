@@ -48,9 +48,6 @@ class RecordResult:
         most constrained reactive control, or the nearest the case set has)
         ``excitation_force_N``, ``position_m``, ``pto_force_N``, ``energy_absorbed_cum_J``,
         ``energy_reactive_cum_J`` over (estimator, time_sim).
-    estimates : dict or None
-        Estimator name -> the estimator's output Dataset (tracking estimators) or the
-        constant frequency (rad/s), when asked for.
     series : dict or None
         With ``timeseries``: estimator name -> the full time series of its first controller
         and constraint (:func:`wectune.sim.simulate`'s, or for an observed estimator the
@@ -60,7 +57,6 @@ class RecordResult:
     label: str
     dataset: xr.Dataset
     detail: xr.Dataset | None = None
-    estimates: dict | None = None
     series: dict | None = None
 
 
@@ -235,8 +231,7 @@ def _spectra(sp: xr.Dataset) -> dict[str, tuple]:
 
 
 def run_record(record, cases: CaseSet, context: Context, *, label: str | None = None,
-               detail: bool = False, timeseries: bool = False,
-               keep_estimates: bool = False) -> RecordResult:
+               detail: bool = False, timeseries: bool = False) -> RecordResult:
     """Run every case of ``cases`` on one record.
 
     Parameters
@@ -255,9 +250,6 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
         Keep the full time series of the first controller and constraint of each estimator
         (:attr:`RecordResult.series`; meant for single cases, as ``wectune simulate
         --timeseries`` runs).
-    keep_estimates : bool
-        Also return each estimator's output (:attr:`RecordResult.estimates`).
-
     Returns
     -------
     RecordResult
@@ -331,8 +323,7 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
                         context.characteristic_width_m)
     ds = with_record_identity(ds, record, label=label, mean_after_s=after)
     out_detail = _detail_dataset(cases, estimates, series, fe, ts_case) if detail else None
-    kept = {n: est.omega for n, est in estimates.items()} if keep_estimates else None
-    return RecordResult(label=label, dataset=ds, detail=out_detail, estimates=kept,
+    return RecordResult(label=label, dataset=ds, detail=out_detail,
                         series=series if timeseries else None)
 
 

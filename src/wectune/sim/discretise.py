@@ -139,45 +139,24 @@ def state_space_for(db, rss=None):
 
 def discretise_cached(inertia_kg: float, stiffness_N_per_m: float, rss,
                       dt_s: float) -> DiscreteCummins:
-    """:func:`discretise`, its result kept in :func:`wectune.io.user_cache_dir` (bit-identical).
-
-    The key is a hash of every input (the inertia, the stiffness, the state-space's matrices,
-    the step), of this module's source and of the numpy and scipy versions; a missing,
-    unreadable or foreign file is computed again.
-    """
-    import hashlib
-    import io
-    from importlib import metadata
+    """:func:`discretise`, its result kept by :func:`wectune.io.cached_arrays` (bit-identical),
+    keyed by every input (the inertia, the stiffness, the state-space's matrices, the step) and
+    this module's source."""
     from pathlib import Path
 
-    from wectune.io import user_cache_dir, write_bytes_atomic
+    from wectune.io import cached_arrays
 
-    h = hashlib.sha256(Path(__file__).read_bytes())
-    for value in (inertia_kg, stiffness_N_per_m, dt_s):
-        h.update(np.float64(value).tobytes())
-    for matrix in (rss.A, rss.B, rss.C):
-        h.update(np.ascontiguousarray(matrix, dtype=np.float64).tobytes())
-    for package in ("numpy", "scipy"):
-        try:
-            h.update(f"{package}={metadata.version(package)}".encode())
-        except metadata.PackageNotFoundError:
-            pass
-    path = user_cache_dir() / "discrete" / f"{h.hexdigest()}.npz"
-    try:
-        with np.load(path, allow_pickle=False) as f:
-            return DiscreteCummins(f["phi"], f["g0"], f["g1"], f["c_rad"], float(f["dt_s"]),
-                                   float(f["inertia_kg"]), float(f["stiffness_N_per_m"]))
-    except (OSError, KeyError, ValueError):
-        pass
-    sysd = discretise(inertia_kg, stiffness_N_per_m, rss, dt_s)
-    buf = io.BytesIO()
-    np.savez(buf, phi=sysd.phi, g0=sysd.g0, g1=sysd.g1, c_rad=sysd.c_rad, dt_s=sysd.dt_s,
-             inertia_kg=sysd.inertia_kg, stiffness_N_per_m=sysd.stiffness_N_per_m)
-    try:
-        write_bytes_atomic(path, buf.getvalue())
-    except OSError:
-        pass  # a cache that cannot be written only costs the exponential next time
-    return sysd
+    def compute() -> dict:
+        sysd = discretise(inertia_kg, stiffness_N_per_m, rss, dt_s)
+        return {name: getattr(sysd, name) for name in ("phi", "g0", "g1", "c_rad", "dt_s",
+                                                       "inertia_kg", "stiffness_N_per_m")}
+
+    parts = [Path(__file__).read_bytes()]
+    parts += [np.float64(v).tobytes() for v in (inertia_kg, stiffness_N_per_m, dt_s)]
+    parts += [np.ascontiguousarray(m, dtype=np.float64).tobytes() for m in (rss.A, rss.B, rss.C)]
+    f = cached_arrays("discrete", parts, compute)
+    return DiscreteCummins(f["phi"], f["g0"], f["g1"], f["c_rad"], float(f["dt_s"]),
+                           float(f["inertia_kg"]), float(f["stiffness_N_per_m"]))
 
 
 def discrete_system(db, rss, dt_s: float) -> DiscreteCummins:
