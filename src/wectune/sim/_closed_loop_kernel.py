@@ -102,6 +102,25 @@ def _estimate(method, y, first, dt, ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, 
 
 
 @njit(cache=True)
+def _tune(k, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass, stiffness, omega_out,
+          bp_out, sp_out):
+    """Controller sample k: the estimate clamped to the grid and the gains at it; returns 1
+    when the estimate was clamped."""
+    clamped = 0
+    if wk < w_lo:
+        wk = w_lo
+        clamped = 1
+    elif wk > w_hi:
+        wk = w_hi
+        clamped = 1
+    omega_out[k] = wk
+    bpk, spk = gains(ctrl, wk, grid, added_mass, damping, mass, stiffness)
+    bp_out[k] = bpk
+    sp_out[k] = spk
+    return clamped
+
+
+@njit(cache=True)
 def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
         ctrl, grid, added_mass, damping, mass, stiffness, w_lo, w_hi,
         method, oracle, fe_ctrl, dt_ctrl,
@@ -186,16 +205,8 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
                 status = STATUS_DIVERGED
                 n_done = j + 1
                 break
-            if wk < w_lo:
-                wk = w_lo
-                n_clamped += 1
-            elif wk > w_hi:
-                wk = w_hi
-                n_clamped += 1
-            omega_out[k_done] = wk
-            bpk, spk = gains(ctrl, wk, grid, added_mass, damping, mass, stiffness)
-            bp_out[k_done] = bpk
-            sp_out[k_done] = spk
+            n_clamped += _tune(k_done, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass,
+                               stiffness, omega_out, bp_out, sp_out)
             k_done += 1
         if j == N - 1:
             break
@@ -214,16 +225,8 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
                 status = STATUS_DIVERGED
                 n_done = i
                 break
-            if wk < w_lo:
-                wk = w_lo
-                n_clamped += 1
-            elif wk > w_hi:
-                wk = w_hi
-                n_clamped += 1
-            omega_out[k_done] = wk
-            bpk, spk = gains(ctrl, wk, grid, added_mass, damping, mass, stiffness)
-            bp_out[k_done] = bpk
-            sp_out[k_done] = spk
+            n_clamped += _tune(k_done, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass,
+                               stiffness, omega_out, bp_out, sp_out)
             k_done += 1
         kg = (i - delay) // factor if i >= delay else 0
         if kg > n_ctrl - 1:
