@@ -190,7 +190,8 @@ def _worker_jobs(specs: Iterable[str], plans: list[GroupPlan],
 
 
 def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
-              grid: list[dict] | None = None, executor=None, progress: bool = False,
+              grid: list[dict] | None = None, configurations: list | None = None,
+              executor=None, progress: bool = False,
               flush_records: int = 2048, flush_seconds: float = 10.0,
               load_on: str = "worker", load_fn: Callable | None = None) -> SweepReport:
     """Run every record of ``specs`` under ``cfg`` (and each grid point) into a Zarr store.
@@ -205,6 +206,9 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
         Record arguments (files, ``path#block=N``, builtins), in order.
     grid : list of dict, optional
         Parameter grid points (:func:`load_param_grid`); each is its own configuration group.
+    configurations : list of (StudyConfig, dict), optional
+        Instead of ``grid``: the configurations to run, each with the parameters that name it
+        in the store (its group's ``parameters``); they share ``cfg``'s database.
     executor : DaskExecutor or LocalExecutor, optional
         Where the records run (default: a :class:`DaskExecutor` on a local cluster of two
         workers).
@@ -234,7 +238,12 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
     if load_fn is None:
         from wectune.waves import load_record as load_fn
     context = cfg.context_spec.load()
-    cfgs = [(cfg, {})] if not grid else [(apply_grid_point(cfg, p), p) for p in grid]
+    if configurations is not None:
+        if grid:
+            raise ConfigError("give a parameter grid or a list of configurations, not both")
+        cfgs = list(configurations)
+    else:
+        cfgs = [(cfg, {})] if not grid else [(apply_grid_point(cfg, p), p) for p in grid]
     # One writer per store, for the whole run (a second sweep on it refuses, naming this one).
     with locking.held(store_path, "wectune sweep", what=f"store {store_path}") as lock:
         return _run_locked(store_path, specs, cfgs, context, lock, executor=executor,
