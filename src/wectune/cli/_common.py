@@ -59,14 +59,29 @@ def print_json(payload: dict) -> None:
     sys.stdout.write(json.dumps(_jsonable(payload), indent=2) + "\n")
 
 
+def _click_exception() -> type:
+    """The ClickException class of the click that typer runs on (vendored or not)."""
+    return next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
+
+
+def _usage_line(exc) -> str:
+    """A usage error as one line: the command, the problem and where the help is."""
+    ctx = getattr(exc, "ctx", None)
+    where = ctx.command_path if ctx is not None else "wectune"
+    message = " ".join(str(exc.format_message()).split())
+    return f"wectune: error: {where}: {message} (see '{where} --help')"
+
+
 def run_app(app: typer.Typer, argv: list[str]) -> int:
     """Run the Typer app, mapping user errors to exit code 2 without a traceback.
 
-    Click's standalone mode already reports usage errors (exit 2) and Ctrl-C; wectune's own
-    :class:`WectuneError` is caught here.
+    Usage errors (an unknown option, a value of the wrong type, a missing argument) and
+    wectune's own :class:`WectuneError` are one line on stderr with exit code 2; a command
+    given without arguments prints its help (exit 2); Ctrl-C and SIGTERM exit with 130.
     """
+    click_exception = _click_exception()
     try:
-        app(args=argv, prog_name="wectune")
+        code = app(args=argv, prog_name="wectune", standalone_mode=False)
     except SystemExit as exc:
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 1)
@@ -76,7 +91,18 @@ def run_app(app: typer.Typer, argv: list[str]) -> int:
     except KeyboardInterrupt:
         typer.echo("wectune: interrupted", err=True)
         return 130
-    return 0
+    except click_exception as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":
+            exc.show()
+        else:
+            typer.echo(_usage_line(exc), err=True)
+        return exc.exit_code
+    except typer.Abort:
+        typer.echo("wectune: aborted", err=True)
+        return 1
+    if code == 130:
+        typer.echo("wectune: interrupted", err=True)
+    return code if isinstance(code, int) else 0
 
 
 @contextlib.contextmanager

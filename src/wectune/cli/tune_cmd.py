@@ -10,7 +10,9 @@ import typer
 from wectune.cli._common import HYDRO_HELP, fail, print_json, stop_signals_interrupt
 
 _HELP = (
-    "Tuning campaign: every candidate estimator setting (--grid, or a default grid of 20) runs "
+    "Tuning campaign: estimator settings chosen on training records, judged with the paper's "
+    "methods on held-out records against the constrained optimum.\n\n"
+    "Every candidate estimator setting (--grid, or a default grid of 20) runs "
     "under every controller at the force limit --fmax on the training records; the best "
     "feasible one per estimator x controller (objective --objective; feasible: the run "
     "succeeded on every training record, the excursion stays within --xmax, default the "
