@@ -55,6 +55,13 @@ TARGET_RATIO = 1.10
 #: (name -> method); ``HHT`` is the offline reference.
 PAPER_METHODS = {"EKF": "ekf", "FLL": "fll", "HHT": "hht", "HHT-online": "hht-online"}
 REFERENCE = ("HHT", "reactive")
+#: How each method is labelled on the ``estimator`` coordinate.
+METHOD_LABELS = {method: name for name, method in PAPER_METHODS.items()}
+
+
+def method_label(method: str) -> str:
+    """The label of a method (``fll`` -> ``FLL``, ``hht-online`` -> ``HHT-online``)."""
+    return METHOD_LABELS.get(method, method)
 #: Bound sets of the held-out evaluation: the force limit alone, and force and stroke.
 BOUND_SETS = ("force", "force+stroke")
 
@@ -107,7 +114,7 @@ def _constraint(spec: TuneSpec) -> ConstraintSpec:
 
 def _training_config(cfg, candidate: Candidate, spec: TuneSpec, xmax_m: float):
     return dataclasses.replace(
-        cfg, estimators=(candidate.spec(candidate.method.upper()),),
+        cfg, estimators=(candidate.spec(method_label(candidate.method)),),
         controllers=tuple(spec.controllers), constraints=(_constraint(spec),), bound=None,
         stroke_limit_m=xmax_m)
 
@@ -213,7 +220,7 @@ def _tuned_names(best: dict[tuple[str, str], dict]) -> dict[str, tuple[Candidate
         if cand.method == "constant":
             base = f"fixed-{float(cand.params['value_rad_s']):g}"
         else:
-            base = f"{cand.method.upper()}-tuned"
+            base = f"{method_label(cand.method)}-tuned"
         name, i = base, 2
         while name in names or name in PAPER_METHODS:
             name, i = f"{base}-{i}", i + 1
@@ -309,7 +316,7 @@ def run_tuning(cfg, split: RecordSplit, candidates: list[Candidate], spec: TuneS
     for cand, group in zip(candidates, train_report.groups):
         ds = open_sweep(store_path, group)
         for controller in spec.controllers:
-            entry = score_candidate(ds, cand.method.upper(), controller, spec, xmax)
+            entry = score_candidate(ds, method_label(cand.method), controller, spec, xmax)
             scores.append({"candidate": cand, "method": cand.method,
                            "controller": controller, "causal": cand.causal, **entry})
     best: dict[tuple[str, str], dict] = {}
