@@ -32,3 +32,29 @@ def test_help_and_version_exit_0(capsys):
     assert main(["--version"]) == 0
     assert main(["simulate", "--help"]) == 0
     assert "Usage" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args, match", [
+    (["simulate", "regular:H=2,T=8", "--estimator", "fll", "--controller", "passive",
+      "--timeseries", "{missing}/ts.nc"], "--timeseries {missing}/ts.nc: folder"),
+    (["simulate", "regular:H=2,T=8", "--estimator", "fll", "--controller", "passive",
+      "--timeseries", "{dir}"], "is a folder; give a file name"),
+    (["estimate", "regular:H=2,T=8", "--estimator", "fll", "--out", "{missing}/e.nc"],
+     "does not exist"),
+    (["bound", "regular:H=2,T=8", "--out", "{file}/b.nc"], "is a file, not a folder"),
+    (["study", "--out", "{file}/out"], "is a file, not a folder"),
+    (["tune", "builtin:S1", "--test", "builtin:S2", "--out", "{dir}"], "is a folder"),
+    (["tune", "builtin:S1", "--test", "builtin:S2", "--store", "{file}/s.zarr"],
+     "is a file, not a folder"),
+])
+def test_bad_output_path_refused_before_any_work(tmp_path, capsys, args, match):
+    (tmp_path / "plain").write_text("x")
+    fill = {"missing": str(tmp_path / "missing"), "dir": str(tmp_path),
+            "file": str(tmp_path / "plain")}
+    args = [a.format(**fill) for a in args]
+    code = main(args)
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 2 and len(lines) == 1, err
+    assert match.format(**fill) in lines[0]
+    assert not (tmp_path / "missing").exists()

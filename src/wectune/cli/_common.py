@@ -4,8 +4,10 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 import signal
 import sys
+from pathlib import Path
 from typing import Any
 
 import typer
@@ -32,6 +34,44 @@ def check_positive(option: str, value: float | None) -> None:
     """A user error naming ``option`` unless ``value`` is None or positive and finite."""
     if value is not None and not (math.isfinite(value) and value > 0):
         raise ParameterError(f"{option} must be positive and finite, got {value!r}")
+
+
+def _nearest_existing(path: Path) -> Path:
+    path = path.absolute()
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
+
+
+def check_output_file(option: str, path: Path | None) -> None:
+    """Before any work: ``path`` can be written as a file (its folder exists and is writable,
+    it is not a folder). A user error naming ``option`` otherwise."""
+    if path is None:
+        return
+    path = Path(path)
+    if path.is_dir():
+        raise ParameterError(f"{option} {path}: is a folder; give a file name")
+    parent = path.absolute().parent
+    if parent.exists() and not parent.is_dir():
+        raise ParameterError(f"{option} {path}: {parent} is a file, not a folder")
+    if not parent.is_dir():
+        raise ParameterError(f"{option} {path}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK) or (path.exists()
+                                                      and not os.access(path, os.W_OK)):
+        raise ParameterError(f"{option} {path}: not writable")
+
+
+def check_output_folder(option: str, path: Path | None) -> None:
+    """Before any work: ``path`` is, or can be created as, a writable folder. A user error
+    naming ``option`` otherwise."""
+    if path is None:
+        return
+    path = Path(path)
+    base = _nearest_existing(path)
+    if not base.is_dir():
+        raise ParameterError(f"{option} {path}: {base} is a file, not a folder")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise ParameterError(f"{option} {path}: {base} is not writable")
 
 
 def fail(message: str) -> None:

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from wectune.cli._common import HYDRO_HELP, RECORD_HELP, fail, print_json
+from wectune.cli._common import HYDRO_HELP, RECORD_HELP, check_output_file, fail, print_json
 
 #: Keys printed first in the JSON output (then every other scalar of the result).
 _JSON_KEYS = ("mean_power_W", "cwr", "energy_absorbed_J", "max_force_N", "max_excursion_m",
@@ -39,6 +39,7 @@ def _bound(
         fail(f"--window-s must be positive, got {window_s!r}")
     if out is not None and out.suffix != ".nc":
         fail(f"--out {out}: expected a .nc file")
+    check_output_file("--out", out)
     from wectune.bound import BoundConfig, constrained_optimum
     from wectune.io import write_netcdf_atomic
     from wectune.pipeline.context import characteristic_width_m, load_database_only

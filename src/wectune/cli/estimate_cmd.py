@@ -7,7 +7,7 @@ from typing import List, Optional
 import typer
 
 from wectune.cli._common import (ESTIMATOR_HELP, HYDRO_HELP, MEAN_AFTER_HELP, PARAM_HELP,
-                                 RECORD_HELP, fail, print_json)
+                                 RECORD_HELP, check_output_file, fail, print_json)
 
 __all__ = ["register", "parse_param"]
 
@@ -48,6 +48,7 @@ def register(app: typer.Typer) -> None:
                  "(wectune simulate runs it)")
         if out is not None and out.suffix != ".nc":
             fail(f"--out {out}: expected a .nc file")
+        check_output_file("--out", out)
         from wectune.waves import load_record
 
         rec = load_record(record)

@@ -7,7 +7,7 @@ from typing import List, Optional
 import typer
 
 from wectune.cli._common import (ESTIMATOR_HELP, MEAN_AFTER_HELP, PARAM_HELP, RECORD_HELP,
-                                 check_positive, fail, print_json)
+                                 check_output_file, check_positive, fail, print_json)
 
 #: Keys printed first in the JSON output (then every other metric).
 _JSON_KEYS = ("cwr", "energy_absorbed_J", "mean_power_W", "wave_power_W_per_m", "p2a",
@@ -113,6 +113,7 @@ def _simulate(
     ctrl = parse_controller(controller)
     fmax_N = parse_fmax(fmax)
     check_positive("--dt", dt)
+    check_output_file("--timeseries", timeseries)
     check_positive("--water-depth", water_depth)
     observer = _observer(spec, sensor_noise, seed)
     cases = CaseSet.single(spec, ctrl, fmax_N, dt_s=dt, mean_after_s=mean_after_s,

@@ -6,7 +6,8 @@ from typing import List, Optional
 
 import typer
 
-from wectune.cli._common import HYDRO_HELP, fail, print_json, stop_signals_interrupt
+from wectune.cli._common import (HYDRO_HELP, check_output_folder, fail, print_json,
+                                 stop_signals_interrupt)
 
 
 def _study(
@@ -56,6 +57,7 @@ def _study(
         records = list(records) + extra
     if jobs is not None and jobs < 1:
         fail(f"--jobs must be >= 1, got {jobs}")
+    check_output_folder("--out", out)
     if config is None:
         cfg, text = default_config(), default_config_text()
     else:

@@ -7,7 +7,8 @@ from typing import Optional
 
 import typer
 
-from wectune.cli._common import HYDRO_HELP, fail, print_json, stop_signals_interrupt
+from wectune.cli._common import (HYDRO_HELP, check_output_file, check_output_folder, fail,
+                                 print_json, stop_signals_interrupt)
 
 _HELP = (
     "Tuning campaign: estimator settings chosen on training records, judged with the paper's "
@@ -147,8 +148,8 @@ def register(app: typer.Typer) -> None:
             fail(f"--workers must be at least 1, got {workers}")
         if not inputs and not test:
             fail("give the records of the campaign")
-        if out is not None and out.exists() and out.is_dir():
-            fail(f"--out {out}: is a folder; give a file name for the result JSON")
+        check_output_file("--out", out)
+        check_output_folder("--store", store)
         names = tuple(dict.fromkeys(parse_controller(c) for c in controllers)) \
             if controllers else tuple(CONTROLLERS)
         spec = TuneSpec(fmax_N=fmax, xmax_m=xmax, objective=objective.strip().lower(),

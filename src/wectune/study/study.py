@@ -273,7 +273,8 @@ def run_study(cfg: StudyConfig, out: str | os.PathLike, *, jobs: int | None = No
     except BaseException:
         lock.release()
         raise
-    executor = LocalExecutor(min(jobs, max(len(work), 1)),
+    # more processes than cores or records only adds start-up and memory
+    executor = LocalExecutor(min(jobs, default_jobs(), max(len(work), 1)),
                              cache=ResultCache() if use_cache else None)
     try:
         executor.start()
