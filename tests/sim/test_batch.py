@@ -100,18 +100,20 @@ def test_kernel_batch_matches_single_kernel_state(db, rss, sea):
     sysd = discrete_system(db, rss, force.dt_s)
     n_in = force.t_in_s.size
     rng = np.random.default_rng(7)
-    bp_in = rng.uniform(5e4, 4e5, (n_in, 3))
-    sp_in = rng.uniform(-4e5, 0.0, (n_in, 3))
-    fmax = np.array([math.inf, 2e5, 5e4])
+    bp_in = rng.uniform(5e4, 4e5, (n_in, 6))
+    sp_in = rng.uniform(-4e5, 0.0, (n_in, 6))
+    fmax = np.array([math.inf, 2e5, 5e4, 2e5, 5e4, 1e5])
+    # saturation modes: the paper's per-term clip, the total clip, the soft limiter, mixed
+    modes = np.array([0, 0, 0, 1, 2, 1], dtype=np.int64)
     status, n_done, acc, state = _kernel.run_batch(
         sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, force.fe_sim_N, force.hold_index, bp_in,
-        sp_in, force.dt_s, fmax, 1e3, 1.0)
-    for r in range(3):
+        sp_in, force.dt_s, fmax, 1e3, 1.0, modes)
+    for r in range(6):
         bp = np.ascontiguousarray(bp_in[force.hold_index, r])
         sp = np.ascontiguousarray(sp_in[force.hold_index, r])
         s1, n1, acc1, state1 = _kernel.run(sysd.phi, sysd.g0, sysd.g1, sysd.c_rad,
                                            force.fe_sim_N, bp, sp, force.dt_s, fmax[r], 1e3,
-                                           1.0, np.zeros((6, 0)))
+                                           1.0, np.zeros((6, 0)), int(modes[r]))
         assert (s1, n1) == (status[r], n_done[r])
         assert np.array_equal(acc1, acc[r]) and np.array_equal(state1, state[:, r])
 

@@ -153,8 +153,11 @@ class BoundConfig:
 #: How each PTO law's force limit maps onto the bound it is compared with. Passive control
 #: saturates its one force term at ±Fmax, so its force never exceeds Fmax. Reactive control,
 #: as in the reference study, saturates each of its two terms (damping and spring) at ±Fmax,
-#: so its total force can reach 2 Fmax: a bound at Fmax would not bound it.
-CONTROLLER_FORCE_FACTOR = {"passive": 1.0, "reactive": 2.0}
+#: so its total force can reach 2 Fmax: a bound at Fmax would not bound it. The constraint-
+#: aware laws and the smooth saturations (:data:`wectune.control.CONSTRAINED_CONTROLLERS`)
+#: limit the total force to Fmax.
+CONTROLLER_FORCE_FACTOR = {"passive": 1.0, "reactive": 2.0, "passive-opt": 1.0,
+                           "reactive-opt": 1.0, "reactive-total": 1.0, "reactive-soft": 1.0}
 
 
 def comparison_fmax_N(controller: str, fmax_N: float | None) -> float | None:

@@ -7,6 +7,24 @@ Sign convention (README, "Physics and conventions"): the PTO force on the body i
 * reactive control (RC): ``fp = −Bp(t) ẋ − Sp(t) x`` with ``Bp = B(ω̂)`` and
   ``Sp = ω̂² (m + A(ω̂)) − S``.
 
+Constraint-aware laws (docs/physics.md, "Constraint-aware tuning"), each a controller name:
+
+* ``reactive-opt``: at each update, the Bp, Sp that maximise the power absorbed from a
+  monochromatic wave at ω̂ of the estimated excitation amplitude F̂, subject to the PTO force
+  amplitude ≤ Fmax and the excursion amplitude ≤ Xmax (closed form: the projection of the
+  unconstrained optimum onto two discs, :mod:`wectune.control._laws`); the total force is
+  clipped to ±Fmax in the simulation as a backstop (irregular seas exceed the design wave);
+* ``passive-opt``: the same for a damper alone (Sp = 0): |Zi| clipped to what the limits
+  allow; force clipped to ±Fmax;
+* ``reactive-total``: the paper's RC gains, the *total* force clipped to ±Fmax with both
+  terms scaled together (instead of each term clipped on its own);
+* ``reactive-soft``: the paper's RC gains with a soft limiter of the total force,
+  ``fp = Fmax tanh(f/Fmax)``, both terms scaled together.
+
+For all four ``fmax_N`` limits the total PTO force, |fp| ≤ Fmax (the paper's RC lets each term
+reach Fmax, so its total reaches 2 Fmax). Without limits (``fmax_N=None``, ``xmax_m=inf``)
+``reactive-opt`` is the paper's RC and ``passive-opt`` its PC, bit for bit.
+
 A(ω̂) and B(ω̂) are interpolated linearly on the database's grid. Before that, ω̂ is made safe:
 values outside the grid are clamped to its ends, non-finite values are replaced by the last
 finite estimate (causal hold; before the first finite estimate, by the body's natural frequency,
@@ -15,6 +33,7 @@ where both laws reduce to their mildest setting). Every replaced or clamped valu
 """
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass
 
@@ -22,8 +41,31 @@ import numpy as np
 
 from wectune.errors import ParameterError
 
-#: The PTO laws :func:`pto_gains` knows.
+#: The paper's PTO laws (the default controllers of a study).
 CONTROLLERS = ("passive", "reactive")
+
+#: The constraint-aware laws and the smooth saturations (module docstring).
+CONSTRAINED_CONTROLLERS = ("passive-opt", "reactive-opt", "reactive-total", "reactive-soft")
+
+#: Every controller name :func:`pto_gains` knows.
+ALL_CONTROLLERS = CONTROLLERS + CONSTRAINED_CONTROLLERS
+
+#: Controllers whose gains depend on the estimated excitation amplitude and the limits.
+AMPLITUDE_CONTROLLERS = ("passive-opt", "reactive-opt")
+
+#: How each controller's force is limited in the simulation (:mod:`wectune.sim._kernel`):
+#: ``per-term`` each term clipped to ±Fmax (PC: the force), ``total`` the total force clipped
+#: with both terms scaled together, ``soft`` Fmax tanh(f / Fmax) on the total.
+SATURATION = {"passive": "per-term", "reactive": "per-term", "passive-opt": "total",
+              "reactive-opt": "total", "reactive-total": "total", "reactive-soft": "soft"}
+
+#: Saturation names -> the simulator kernel's mode codes.
+SATURATION_CODES = {"per-term": 0, "total": 1, "soft": 2}
+
+#: The paper's law each controller starts from (its gains without limits).
+BASE_LAW = {"passive": "passive", "reactive": "reactive", "passive-opt": "passive",
+            "reactive-opt": "reactive", "reactive-total": "reactive",
+            "reactive-soft": "reactive"}
 
 #: Names of the constant-frequency tunings of a record's spectrum (``const:wp`` etc.).
 CONSTANT_TUNINGS = {"wp": "omega_p", "we": "omega_e", "w1": "omega_1"}
@@ -47,6 +89,11 @@ class PTOSchedule:
         Number of ω̂ values outside the database grid or non-finite.
     n_nonfinite : int
         How many of those were non-finite.
+    saturation : str
+        How the simulator limits the force (``per-term``, ``total``, ``soft``; see
+        :data:`SATURATION`).
+    n_binding : int
+        Updates at which a limit changed the gains of a constraint-aware law (0 otherwise).
     """
 
     controller: str
@@ -55,6 +102,13 @@ class PTOSchedule:
     omega_used_rad_s: np.ndarray
     n_clamped: int = 0
     n_nonfinite: int = 0
+    saturation: str = "per-term"
+    n_binding: int = 0
+
+    def __post_init__(self) -> None:
+        if self.saturation not in SATURATION_CODES:
+            raise ParameterError(f"PTO schedule: saturation must be one of "
+                                 f"{', '.join(SATURATION_CODES)}, got {self.saturation!r}")
 
     @classmethod
     def custom(cls, damping_N_s_per_m, stiffness_N_per_m=0.0) -> "PTOSchedule":
@@ -74,8 +128,9 @@ class PTOSchedule:
 
 
 def _check_controller(controller: str) -> str:
-    if controller not in CONTROLLERS:
-        raise ParameterError(f"controller {controller!r} is not one of {', '.join(CONTROLLERS)}")
+    if controller not in ALL_CONTROLLERS:
+        raise ParameterError(f"controller {controller!r} is not one of "
+                             f"{', '.join(ALL_CONTROLLERS)}")
     return controller
 
 
@@ -176,39 +231,123 @@ def gains_at(controller: str, omega_rad_s: np.ndarray, db) -> tuple[np.ndarray, 
     else:
         A = np.asarray(db.added_mass_kg(w), dtype=float)
         B = np.asarray(db.radiation_damping_N_s_per_m(w), dtype=float)
-    if _check_controller(controller) == "passive":
+    if BASE_LAW[_check_controller(controller)] == "passive":
         reactance = w * (m + A) - S / w
         return np.hypot(B, reactance), np.zeros_like(w)
     return B.copy(), w * w * (m + A) - S
 
 
-def pto_gains(controller: str, omega_hat_rad_s, db) -> PTOSchedule:
+def _impedance_parts(w: np.ndarray, db) -> tuple[np.ndarray, np.ndarray]:
+    """B(ω) and the intrinsic reactance ω(m + A) − S/ω at ω inside the grid (N s/m)."""
+    t = _tables(db)
+    A = np.interp(w, t.grid, t.added_mass_kg)
+    B = np.interp(w, t.grid, t.damping_N_s_per_m)
+    return B, w * (t.mass_kg + A) - t.stiffness_N_per_m / w
+
+
+def _amplitude(amplitude_N, shape, what: str = "amplitude_N") -> np.ndarray:
+    """The excitation amplitude per update, N: |value|, non-finite values held from the last
+    finite one (0 before any)."""
+    a = np.abs(np.array(amplitude_N, dtype=float, ndmin=1)).reshape(-1)
+    n = int(np.prod(shape)) if len(shape) else 1
+    if a.size == 1:
+        a = np.full(n, float(a[0]))
+    if a.size != n:
+        raise ParameterError(f"{what}: {a.size} values, expected 1 or {n} (one per "
+                             "frequency estimate)")
+    bad = ~np.isfinite(a)
+    if bad.any():
+        idx = np.where(~bad, np.arange(a.size), -1)
+        np.maximum.accumulate(idx, out=idx)
+        a = np.where(idx >= 0, a[np.maximum(idx, 0)], 0.0)
+    return a
+
+
+def design_limits(db, fmax_N: float | None, xmax_m: float | None) -> tuple[float, float]:
+    """(Fmax, Xmax) of a constraint-aware law: ``inf`` for no force limit; Xmax the given one,
+    else the body's draught (``inf`` if unknown or ``xmax_m=inf``).
+
+    Raises
+    ------
+    ParameterError
+        A limit that is not positive.
+    """
+    fmax = math.inf if fmax_N is None else float(fmax_N)
+    if not (fmax > 0) or math.isnan(fmax):
+        raise ParameterError(f"fmax_N must be positive (or None for none), got {fmax_N!r}")
+    if xmax_m is None:
+        xmax = float(getattr(db, "draught_m", math.nan))
+        xmax = math.inf if not (xmax > 0) else xmax
+    else:
+        xmax = float(xmax_m)
+        if not (xmax > 0) or math.isnan(xmax):
+            raise ParameterError(f"xmax_m must be positive (or inf for none), got {xmax_m!r}")
+    return fmax, xmax
+
+
+def pto_gains(controller: str, omega_hat_rad_s, db, *, amplitude_N=None,
+              fmax_N: float | None = None, xmax_m: float | None = None) -> PTOSchedule:
     """PTO gains tuned to the estimated frequency ω̂ (a series or a constant).
 
     Parameters
     ----------
-    controller : {"passive", "reactive"}
-        PTO law (see the module docstring for the formulas).
+    controller : str
+        PTO law, one of :data:`ALL_CONTROLLERS` (see the module docstring for the formulas).
     omega_hat_rad_s : float or array_like
         Estimated wave frequency, rad/s. Out-of-grid values are clamped, non-finite values held
         from the last finite one; both are counted.
     db : HydroDatabase
         Hydrodynamic database (A(ω), B(ω), m, S).
+    amplitude_N : float or array_like, optional
+        Estimated excitation force amplitude, N, one per ω̂ (or one for all); needed by the
+        constraint-aware laws (:data:`AMPLITUDE_CONTROLLERS`), ignored by the others.
+    fmax_N : float or None
+        The force limit the constraint-aware laws design for, N (None: none). The simulator's
+        ``fmax_N`` must be the same (the schedule does not saturate anything itself).
+    xmax_m : float or None
+        Their excursion limit, m; None: the body's draught; ``inf``: none.
 
     Returns
     -------
     PTOSchedule
-        Gains shaped like ``omega_hat_rad_s``.
+        Gains shaped like ``omega_hat_rad_s``, with the controller's saturation mode.
 
     Raises
     ------
     ParameterError
-        Unknown controller.
+        Unknown controller; a constraint-aware law without an amplitude; bad limits.
     """
     _check_controller(controller)
     w, n_clamped, n_nonfinite = safe_omega(omega_hat_rad_s, db)
     bp, sp = gains_at(controller, w, db)
-    return PTOSchedule(controller, bp, sp, w, n_clamped, n_nonfinite)
+    n_binding = 0
+    if controller in AMPLITUDE_CONTROLLERS:
+        if amplitude_N is None:
+            raise ParameterError(f"controller {controller!r} needs the estimated excitation "
+                                 "amplitude (amplitude_N): the estimator gives none")
+        from wectune.control import _laws
+
+        fmax, xmax = design_limits(db, fmax_N, xmax_m)
+        shape = np.shape(w)
+        wf = np.ascontiguousarray(w, dtype=float).reshape(-1)
+        amp = _amplitude(amplitude_N, shape)
+        b, reactance = _impedance_parts(wf, db)
+        binding = np.zeros(wf.size, dtype=np.int64)
+        bp_out = np.empty(wf.size)
+        if controller == "reactive-opt":
+            sp_out = np.empty(wf.size)
+            _laws.reactive_optimum_many(wf, b, reactance,
+                                        np.ascontiguousarray(sp, dtype=float).reshape(-1), amp,
+                                        fmax, xmax, bp_out, sp_out, binding)
+            sp = sp_out.reshape(shape)
+        else:
+            _laws.passive_optimum_many(wf, b, reactance,
+                                       np.ascontiguousarray(bp, dtype=float).reshape(-1), amp,
+                                       fmax, xmax, bp_out, binding)
+        bp = bp_out.reshape(shape)
+        n_binding = int(np.count_nonzero(binding))
+    return PTOSchedule(controller, bp, sp, w, n_clamped, n_nonfinite, SATURATION[controller],
+                       n_binding)
 
 
 def constant_tuning_frequency(name: str, stats: dict) -> float:

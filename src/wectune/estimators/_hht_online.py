@@ -8,7 +8,8 @@ compiled, so the closed-loop simulation calls it inside its own compiled loop.
 Integer parameters ``ip``: window_n, min_n, update_every, ext_n, pad_n, ar_order, max_imfs
 (≤ 0: ⌊log₂ n⌋ − 1 of the decomposed length), fit_n (samples the AR predictors are fitted to). Float parameters ``fp``: dt_s, omega_lo,
 omega_hi, omega0. Integer state ``ist``: samples seen, updates, failed sifts, clamped, negative,
-end fallbacks, length of the cached Hilbert kernel. Float state ``fst``: [last estimate].
+end fallbacks, length of the cached Hilbert kernel. Float state ``fst``: [last estimate, the
+dominant IMF's instantaneous amplitude at the window's end at the last update].
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from wectune.estimators import _sift
 IP_WINDOW, IP_MIN, IP_EVERY, IP_EXT, IP_PAD, IP_ORDER, IP_MAX_IMFS, IP_FIT = range(8)
 FP_DT, FP_LO, FP_HI, FP_OMEGA0 = range(4)
 IS_COUNT, IS_UPDATES, IS_FAILED, IS_CLAMPED, IS_NEGATIVE, IS_FALLBACK, IS_KH_N = range(7)
-N_IP, N_FP, N_IST, N_FST = 8, 4, 7, 1
+N_IP, N_FP, N_IST, N_FST = 8, 4, 7, 2
 
 
 @njit(cache=True)
@@ -121,8 +122,9 @@ def _wrap(d):
 
 
 @njit(cache=True)
-def end_frequency(x, nw, ip, fp, ist, kh):
-    """Instantaneous frequency (rad/s) of the dominant IMF of x[:nw] at sample nw − 1.
+def end_frequency(x, nw, ip, fp, ist, kh, amp_out):
+    """Instantaneous frequency (rad/s) of the dominant IMF of x[:nw] at sample nw − 1; its
+    instantaneous amplitude there (x's units) goes to ``amp_out[0]``.
 
     Returns NaN if the sift fails (the caller holds its last estimate).
     """
@@ -199,6 +201,8 @@ def end_frequency(x, nw, ip, fp, ist, kh):
                 j += m
             acc += padded[k] * kh[j]
         phase[q] = math.atan2(acc, padded[i])
+        if q == 1:
+            amp_out[0] = math.hypot(acc, padded[i])
     # 5. central difference of the unwrapped phase at the current sample
     return (_wrap(phase[1] - phase[0]) + _wrap(phase[2] - phase[1])) / (2.0 * dt)
 
@@ -215,7 +219,9 @@ def step(y, hist, ip, fp, ist, fst, kh):
     if count < ip[IP_MIN] or (count - ip[IP_MIN]) % ip[IP_EVERY] != 0:
         return fst[0]
     nw = min(count, wn)
-    w = end_frequency(hist[wn - nw:], nw, ip, fp, ist, kh)
+    amp = np.empty(1)
+    amp[0] = fst[1]
+    w = end_frequency(hist[wn - nw:], nw, ip, fp, ist, kh, amp)
     ist[IS_UPDATES] += 1
     if not math.isfinite(w):
         ist[IS_FAILED] += 1
@@ -229,11 +235,13 @@ def step(y, hist, ip, fp, ist, fst, kh):
         w = fp[FP_HI]
         ist[IS_CLAMPED] += 1
     fst[0] = w
+    fst[1] = amp[0]
     return w
 
 
 @njit(cache=True)
-def run(y, hist, ip, fp, ist, fst, kh, out):
-    """:func:`step` over a chunk."""
+def run(y, hist, ip, fp, ist, fst, kh, out, out_amp):
+    """:func:`step` over a chunk; ``out_amp`` receives the amplitude held with each estimate."""
     for k in range(y.size):
         out[k] = step(y[k], hist, ip, fp, ist, fst, kh)
+        out_amp[k] = fst[1]

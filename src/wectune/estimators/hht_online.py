@@ -186,7 +186,7 @@ class HHTOnlineEstimator:
         self._fp = np.array([self._dt, self._lo, self._hi, cfg.omega0_rad_s])
         self._hist = np.zeros(int(self._ip[_k.IP_WINDOW]))
         self._ist = np.zeros(_k.N_IST, dtype=np.int64)
-        self._fst = np.array([cfg.omega0_rad_s])
+        self._fst = np.array([cfg.omega0_rad_s, 0.0])
         n_max = int(self._ip[_k.IP_WINDOW] + 2 * self._ip[_k.IP_PAD])
         self._kh = np.zeros(n_max)
         self._elapsed = 0.0
@@ -199,14 +199,20 @@ class HHTOnlineEstimator:
 
     def update(self, chunk: Any) -> np.ndarray:
         """Process a chunk of samples; return ω̂ (rad/s) for each."""
+        return self.update_full(chunk)[0]
+
+    def update_full(self, chunk: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Process a chunk; return (ω̂ in rad/s, the dominant IMF's amplitude in the input's
+        units, 0 before the first update) for each sample, each held until the next update."""
         if self._dt is None:
             raise ParameterError("hht-online: call reset(dt_s) before update()")
         y = as_chunk(chunk, self.method)
         out = np.empty_like(y)
+        amp = np.empty_like(y)
         start = time.perf_counter()
-        _k.run(y, self._hist, self._ip, self._fp, self._ist, self._fst, self._kh, out)
+        _k.run(y, self._hist, self._ip, self._fp, self._ist, self._fst, self._kh, out, amp)
         self._elapsed += time.perf_counter() - start
-        return out
+        return out, amp
 
     @property
     def n_clamped(self) -> int:
@@ -224,12 +230,13 @@ class HHTOnlineEstimator:
         """ω̂(t) of a whole record, each sample from the window that ends there."""
         y, time_s, dt = as_signal(signal, dt_s, method=self.method, min_samples=_MIN_SAMPLES)
         self.reset(dt, y[0])
-        omega = self.update(y)
+        omega, amp = self.update_full(y)
         c = self.counters()
         cfg = self.config
+        units = signal.attrs.get("units", "") if isinstance(signal, xr.DataArray) else ""
         return make_dataset(
             time_s, omega, method=self.method, config=cfg, n_clamped=c["n_clamped"],
-            causal=True,
+            causal=True, amplitude=amp, amplitude_units=units,
             extra_attrs={**c, "omega_min_rad_s": self._lo, "omega_max_rad_s": self._hi,
                          "algorithmic_delay_s": 0.0,
                          "hold_s": (cfg.update_every - 1) * dt,

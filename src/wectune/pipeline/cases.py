@@ -12,10 +12,13 @@ Estimator spec
     ``value_rad_s``. On the command line a constant tuning is written ``const:<target>`` with
     the target's name or its short form (``wp``, ``we``, ``w1``), or ``const:<rad/s>``.
 Controller
-    ``passive`` or ``reactive`` (:data:`wectune.control.CONTROLLERS`).
+    ``passive`` or ``reactive`` (the paper's, :data:`wectune.control.CONTROLLERS`), or a
+    constraint-aware law or smooth saturation: ``passive-opt``, ``reactive-opt``,
+    ``reactive-total``, ``reactive-soft`` (:data:`wectune.control.CONSTRAINED_CONTROLLERS`).
 Constraint
     The saturation ``fmax_N`` of the PTO force (passive control) or of each of its terms
-    (reactive control), N; ``None`` for none.
+    (reactive control), N; of the total force for the constraint-aware laws; ``None`` for
+    none. The constraint-aware laws design for the excursion limit ``stroke_limit_m`` too.
 Information
     What the estimator is given (an attribute of the estimator spec): ``known``, the
     excitation force computed from the whole record (the reference study's setting), or
@@ -35,7 +38,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Iterable
 
 from wectune.constants import DEFAULT_DT_S
-from wectune.control.pto import CONTROLLERS
+from wectune.control.pto import ALL_CONTROLLERS, CONTROLLERS
 from wectune.errors import ParameterError
 from wectune.estimators import ESTIMATOR_NAMES
 
@@ -236,10 +239,12 @@ def parse_estimator(text: str, params: dict | None = None, *, information: str =
 
 
 def parse_controller(text: str, *, where: str = "--controller") -> str:
-    """A controller name (any case) as stored: one of :data:`CONTROLLERS`."""
+    """A controller name (any case) as stored: one of :data:`ALL_CONTROLLERS` (the paper's
+    :data:`CONTROLLERS` and the constraint-aware laws)."""
     key = str(text).strip().lower()
-    if key not in CONTROLLERS:
-        raise ParameterError(f"{where} must be one of {', '.join(CONTROLLERS)}, got {text!r}")
+    if key not in ALL_CONTROLLERS:
+        raise ParameterError(f"{where} must be one of {', '.join(ALL_CONTROLLERS)}, got "
+                             f"{text!r}")
     return key
 
 

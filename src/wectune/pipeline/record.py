@@ -108,12 +108,17 @@ class Estimate:
     summary : dict or None
         For a tracking estimator: :func:`wectune.estimators.summarise` after
         ``mean_after_s`` (mean, median, p05, p95, min, max, rad/s).
+    constant_amplitude_N : float or None
+        For a constant tuning: the excitation amplitude the constraint-aware laws design for,
+        √2 × the force's standard deviation over the record (N; a record statistic, like the
+        tuning frequency).
     """
 
     omega: Any
     stats: dict
     error: str | None = None
     summary: dict | None = None
+    constant_amplitude_N: float | None = None
 
     @property
     def series(self):
@@ -121,6 +126,13 @@ class Estimate:
         if isinstance(self.omega, xr.Dataset):
             return self.omega["omega_rad_s"].values
         return self.omega
+
+    @property
+    def amplitude(self):
+        """The estimated excitation amplitude with each estimate (N), or None if none."""
+        if isinstance(self.omega, xr.Dataset):
+            return self.omega["amplitude"].values if "amplitude" in self.omega else None
+        return self.constant_amplitude_N
 
 
 def _nan_stats() -> dict:
@@ -141,7 +153,8 @@ def estimate(spec: EstimatorSpec, fe: xr.DataArray, dt_s: float, stats: dict,
             return Estimate(value, _nan_stats(),
                             f"constant {spec.at}: not a positive frequency ({value!r})")
         return Estimate(value, {"omega_hat_mean": value, "omega_hat_p05": value,
-                                "omega_hat_p95": value, "n_clamped": 0})
+                                "omega_hat_p95": value, "n_clamped": 0},
+                        constant_amplitude_N=float(math.sqrt(2.0) * np.std(fe.values)))
     from wectune.estimators import make_estimator, summarise
 
     try:
@@ -262,7 +275,7 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
     ``"estimator failed: ..."`` and NaN metrics for its cases; a diverged simulation keeps
     the simulator's status.
     """
-    from wectune.control import pto_gains
+    from wectune.control import AMPLITUDE_CONTROLLERS, pto_gains
     from wectune.sim import prepare_force, simulate, simulate_many
 
     db, rss = context.db, context.rss
@@ -298,6 +311,14 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
                 continue
             gains = pto_gains(c, est.series, db)
             for k in cases.constraints:
+                if c in AMPLITUDE_CONTROLLERS:
+                    # the constraint-aware laws design for each constraint's limit
+                    try:
+                        gains = pto_gains(c, est.series, db, amplitude_N=est.amplitude,
+                                          fmax_N=k.fmax_N, xmax_m=cases.stroke_limit_m)
+                    except ParameterError as exc:
+                        metrics[(e.name, c, k.name)] = {"status": f"controller failed: {exc}"}
+                        continue
                 if ts_case == (c, k.name):
                     res = simulate(force, db, gains, fmax_N=k.fmax_N, rss=rss, timeseries=True,
                                    stroke_limit_m=cases.stroke_limit_m)

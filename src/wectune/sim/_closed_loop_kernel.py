@@ -15,7 +15,11 @@ timing.
 
 Estimator codes: 0 EKF, 1 FLL, 2 online HHT (their compiled steps are called one sample at a
 time; their state arrays persist, so the sequence of estimates is the one their own batch call
-gives on the same input). Controller codes: 0 passive, 1 reactive.
+gives on the same input). Controller codes: 0 passive, 1 reactive, 2 passive-opt,
+3 reactive-opt, 4 reactive-total, 5 reactive-soft; the constraint-aware laws (2, 3) read the
+estimator's amplitude at the same sample (:mod:`wectune.control._laws`, the arithmetic of
+:func:`wectune.control.pto_gains`), and the saturation mode of the PTO force is the
+controller's (:data:`wectune.control.SATURATION`).
 """
 from __future__ import annotations
 
@@ -24,6 +28,7 @@ import math
 import numpy as np
 from numba import njit
 
+from wectune.control._laws import passive_optimum, reactive_optimum
 from wectune.estimators import _hht_online
 from wectune.estimators.ekf import ekf_step
 from wectune.estimators.fll import fll_kernel
@@ -32,10 +37,15 @@ from wectune.sim._kernel import (ACC_E_ABSORBED, ACC_E_EXCITATION, ACC_E_RADIATE
                                  ACC_E_REACTIVE, ACC_E_REACTIVE_GROSS, ACC_MAX_FORCE,
                                  ACC_MAX_POWER, ACC_MAX_V, ACC_MAX_X, ACC_N_OVER_STROKE,
                                  ACC_N_SAT_DAMPING, ACC_N_SAT_SPRING, N_ACC, STATUS_DIVERGED,
-                                 STATUS_OK, _solve_pto)
+                                 SAT_PER_TERM, STATUS_OK, solve_pto)
 
 EST_EKF, EST_FLL, EST_HHT = 0, 1, 2
 CTRL_PASSIVE, CTRL_REACTIVE = 0, 1
+CTRL_PASSIVE_OPT, CTRL_REACTIVE_OPT, CTRL_REACTIVE_TOTAL, CTRL_REACTIVE_SOFT = 2, 3, 4, 5
+#: controller name -> code
+CTRL_CODES = {"passive": CTRL_PASSIVE, "reactive": CTRL_REACTIVE,
+              "passive-opt": CTRL_PASSIVE_OPT, "reactive-opt": CTRL_REACTIVE_OPT,
+              "reactive-total": CTRL_REACTIVE_TOTAL, "reactive-soft": CTRL_REACTIVE_SOFT}
 N_TS = 6
 
 
@@ -62,14 +72,26 @@ def interp(x, xp, fp):
 
 
 @njit(cache=True)
-def gains(code, w, grid, added_mass, damping, mass, stiffness):
-    """(Bp, Sp) of the PTO law at ω already clamped to the grid (pto_gains' arithmetic)."""
+def gains(code, w, grid, added_mass, damping, mass, stiffness, amp=0.0, fmax=np.inf,
+          xmax=np.inf):
+    """(Bp, Sp, binding) of the PTO law at ω already clamped to the grid (pto_gains'
+    arithmetic); ``amp`` (N), ``fmax`` (N) and ``xmax`` (m) are read by the constraint-aware
+    laws only."""
     a = interp(w, grid, added_mass)
     b = interp(w, grid, damping)
-    if code == CTRL_PASSIVE:
+    if code == CTRL_PASSIVE or code == CTRL_PASSIVE_OPT:
         reactance = w * (mass + a) - stiffness / w
-        return math.hypot(b, reactance), 0.0
-    return b, w * w * (mass + a) - stiffness
+        bp = math.hypot(b, reactance)
+        if code == CTRL_PASSIVE:
+            return bp, 0.0, 0
+        bp, bd = passive_optimum(b, reactance, bp, abs(amp), fmax, w * xmax)
+        return bp, 0.0, bd
+    sp = w * w * (mass + a) - stiffness
+    if code == CTRL_REACTIVE_OPT:
+        reactance = w * (mass + a) - stiffness / w
+        bp, sp, bd = reactive_optimum(w, b, reactance, sp, abs(amp), fmax, w * xmax)
+        return bp, sp, bd
+    return b, sp, 0
 
 
 @njit(cache=True)
@@ -102,8 +124,18 @@ def _estimate(method, y, first, dt, ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, 
 
 
 @njit(cache=True)
+def _amplitude(method, o2, o3, hht_fst):
+    """The amplitude the estimator gave with its last estimate (input units)."""
+    if method == EST_EKF:
+        return o3[1]
+    if method == EST_FLL:
+        return o2[0]
+    return hht_fst[1]
+
+
+@njit(cache=True)
 def _tune(k, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass, stiffness, omega_out,
-          bp_out, sp_out):
+          bp_out, sp_out, amp, fmax, xmax, bind_out):
     """Controller sample k: the estimate clamped to the grid and the gains at it; returns 1
     when the estimate was clamped."""
     clamped = 0
@@ -114,15 +146,19 @@ def _tune(k, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass, stiffness, o
         wk = w_hi
         clamped = 1
     omega_out[k] = wk
-    bpk, spk = gains(ctrl, wk, grid, added_mass, damping, mass, stiffness)
+    if not math.isfinite(amp):
+        amp = 0.0
+    bpk, spk, bd = gains(ctrl, wk, grid, added_mass, damping, mass, stiffness, amp, fmax,
+                         xmax)
     bp_out[k] = bpk
     sp_out[k] = spk
+    bind_out[0] += 1 if bd != 0 else 0
     return clamped
 
 
 @njit(cache=True)
 def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
-        ctrl, grid, added_mass, damping, mass, stiffness, w_lo, w_hi,
+        ctrl, sat_mode, xmax_design, bind_out, grid, added_mass, damping, mass, stiffness, w_lo, w_hi,
         method, oracle, fe_ctrl, dt_ctrl,
         ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, ekf_scale, ekf_tau, ekf_aux,
         fll_state, fll_kappa, fll_gamma, fll_gain, fll_tau, fll_scale, fll_lo, fll_hi,
@@ -130,6 +166,10 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
         obs_steps, noise, o_bb, o_be, o_ee, o_gain, o_row, o_phi, o_g0, o_g1,
         omega_out, bp_out, sp_out, fe_hat_out, ts_out):
     """Integrate the closed loop from rest (see the module docstring).
+
+    ``sat_mode`` is the saturation mode of the PTO force (``_kernel.SAT_*``), ``xmax_design``
+    the excursion limit of a constraint-aware law (m), ``bind_out[0]`` counts the updates at
+    which a limit changed its gains.
 
     Returns
     -------
@@ -206,7 +246,9 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
                 n_done = j + 1
                 break
             n_clamped += _tune(k_done, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass,
-                               stiffness, omega_out, bp_out, sp_out)
+                               stiffness, omega_out, bp_out, sp_out,
+                               _amplitude(method, o2, o3, hht_fst), fmax, xmax_design,
+                               bind_out)
             k_done += 1
         if j == N - 1:
             break
@@ -226,7 +268,9 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
                 n_done = i
                 break
             n_clamped += _tune(k_done, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass,
-                               stiffness, omega_out, bp_out, sp_out)
+                               stiffness, omega_out, bp_out, sp_out,
+                               _amplitude(method, o2, o3, hht_fst), fmax, xmax_design,
+                               bind_out)
             k_done += 1
         kg = (i - delay) // factor if i >= delay else 0
         if kg > n_ctrl - 1:
@@ -240,7 +284,7 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
                 acc_a += phi[a, b] * s[b]
             w[a] = acc_a
         q_prev = q
-        q, fd, fs = _solve_pto(w[0], w[1], g1[0], g1[1], bp, sp, fmax)
+        q, fd, fs, sat_t = solve_pto(w[0], w[1], g1[0], g1[1], bp, sp, fmax, sat_mode)
         for a in range(n):
             s[a] = w[a] + g1[a] * q
         x = s[0]
@@ -276,10 +320,13 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
             max_x = abs(x)
         if abs(v) > max_v:
             max_v = abs(v)
-        if abs(fd) >= fmax:
-            n_sat_d += 1.0
-        if abs(fs) >= fmax:
-            n_sat_s += 1.0
+        if sat_mode == SAT_PER_TERM:
+            if abs(fd) >= fmax:
+                n_sat_d += 1.0
+            if abs(fs) >= fmax:
+                n_sat_s += 1.0
+        else:
+            n_sat_d += sat_t
         if abs(x) > x_stroke:
             n_over += 1.0
         if want_ts:

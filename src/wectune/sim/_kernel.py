@@ -13,6 +13,13 @@ the new state is ``s[k+1] = w + Γ1 q`` with ``q = fp[k+1]``; each PTO term
 ``sat(−Bp ẋ)`` and ``sat(−Sp x)`` is piecewise linear in ``q`` and the equation has one root,
 found by trying the unsaturated case first and then the saturated ones.
 
+Three saturation modes (``SAT_*``): the paper's, each term clipped to ±Fmax on its own (the
+total may reach 2 Fmax); the total force clipped to ±Fmax with both terms scaled by the same
+factor (their ratio, and so the law's phase, is kept); and a soft limiter of the total,
+``fp = Fmax tanh(f/Fmax)`` with ``f = −Bp ẋ − Sp x``, both terms again scaled together. In
+every mode the PTO force is a monotone function of the state, so the implicit equation for
+``q`` has one root.
+
 Energies are integrated with the trapezoidal rule on the same samples (second order, like the
 FOH treatment of the PTO force).
 """
@@ -38,6 +45,11 @@ N_ACC = 12
 
 STATUS_OK = 0
 STATUS_DIVERGED = 1
+
+#: Saturation modes of the PTO force (see the module docstring).
+SAT_PER_TERM = 0
+SAT_TOTAL = 1
+SAT_SOFT = 2
 
 
 @njit(cache=True)
@@ -89,7 +101,61 @@ def _solve_pto(wx, wv, gx, gv, bp, sp, fmax):
 
 
 @njit(cache=True)
-def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, x_stroke, ts_out):
+def _solve_pto_total(wx, wv, gx, gv, bp, sp, fmax, mode):
+    """Root q of q = lim(−bp (wv + gv q) − sp (wx + gx q)) with lim the total clip
+    (``SAT_TOTAL``) or ``fmax tanh(·/fmax)`` (``SAT_SOFT``); both terms scaled by q / f.
+    Returns (q, fd, fs, saturated) with saturated 1 where the limit acts (clip: |q| = fmax;
+    soft: the unlimited force exceeds fmax)."""
+    # f(q) = a − c q is the unlimited total force once the new state is w + Γ1 q.
+    a = -bp * wv - sp * wx
+    c = bp * gv + sp * gx
+    q_lin = a / (1.0 + c)
+    if mode == SAT_TOTAL:
+        if abs(q_lin) <= fmax:
+            q = q_lin
+            sat = 0
+        elif q_lin > 0.0:
+            q = fmax
+            sat = 1
+        else:
+            q = -fmax
+            sat = 1
+    else:
+        if not (fmax < np.inf):
+            q = q_lin
+            sat = 0
+        else:
+            # Newton on g(q) = q − F tanh((a − c q)/F): g' = 1 + c sech² > 0 (|c| ≪ 1).
+            q = fmax * np.tanh(q_lin / fmax)
+            for _ in range(30):
+                th = np.tanh((a - c * q) / fmax)
+                g = q - fmax * th
+                dg = 1.0 + c * (1.0 - th * th)
+                step = g / dg
+                q -= step
+                if abs(step) <= 1e-13 * fmax:
+                    break
+            sat = 1 if abs(a - c * q) > fmax else 0
+    fd_lin = -bp * (wv + gv * q)
+    f_lin = fd_lin - sp * (wx + gx * q)
+    if f_lin != 0.0:
+        fd = fd_lin * (q / f_lin)
+    else:
+        fd = 0.0
+    return q, fd, q - fd, sat
+
+
+@njit(cache=True)
+def solve_pto(wx, wv, gx, gv, bp, sp, fmax, mode):
+    """The PTO force of a step in saturation mode ``mode``: (q, fd, fs, saturated total)."""
+    if mode == SAT_PER_TERM:
+        q, fd, fs = _solve_pto(wx, wv, gx, gv, bp, sp, fmax)
+        return q, fd, fs, 0
+    return _solve_pto_total(wx, wv, gx, gv, bp, sp, fmax, mode)
+
+
+@njit(cache=True)
+def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, x_stroke, ts_out, mode):
     """Integrate the Cummins equation with a PTO from rest.
 
     Parameters
@@ -107,7 +173,8 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, x_stroke, ts_out):
     dt : float
         Time step, s (only for the energy quadrature; Φ, Γ0, Γ1 already contain it).
     fmax : float
-        Saturation of each PTO term, N (``inf`` for none).
+        Saturation of each PTO term (``SAT_PER_TERM``) or of the total force, N (``inf``
+        for none).
     x_limit : float
         |x| above which the run is declared diverged, m.
     x_stroke : float
@@ -115,6 +182,9 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, x_stroke, ts_out):
     ts_out : (6, N) or (6, 0) float64
         If it has N columns, filled with x, ẋ, f_damping, f_spring, cumulative absorbed
         energy and cumulative net reactive energy.
+    mode : int
+        Saturation mode (``SAT_*``). With ``SAT_TOTAL`` / ``SAT_SOFT`` the steps where the
+        total force is limited are counted as damping saturations.
 
     Returns
     -------
@@ -168,7 +238,8 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, x_stroke, ts_out):
             for j in range(n):
                 acc_i += phi[i, j] * s[j]
             w[i] = acc_i
-        q, fd, fs = _solve_pto(w[0], w[1], g1[0], g1[1], bp[k + 1], sp[k + 1], fmax)
+        q, fd, fs, sat_t = solve_pto(w[0], w[1], g1[0], g1[1], bp[k + 1], sp[k + 1], fmax,
+                                     mode)
         for i in range(n):
             s[i] = w[i] + g1[i] * q
         x = s[0]
@@ -204,10 +275,13 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, x_stroke, ts_out):
             max_x = abs(x)
         if abs(v) > max_v:
             max_v = abs(v)
-        if abs(fd) >= fmax:
-            n_sat_d += 1.0
-        if abs(fs) >= fmax:
-            n_sat_s += 1.0
+        if mode == SAT_PER_TERM:
+            if abs(fd) >= fmax:
+                n_sat_d += 1.0
+            if abs(fs) >= fmax:
+                n_sat_s += 1.0
+        else:
+            n_sat_d += sat_t
         if abs(x) > x_stroke:
             n_over += 1.0
         if want_ts:
@@ -233,7 +307,7 @@ def run(phi, g0, g1, c_rad, fe, bp, sp, dt, fmax, x_limit, x_stroke, ts_out):
 
 
 @njit(cache=True)
-def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit, x_stroke):
+def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit, x_stroke, mode):
     """Integrate R runs that share the body and the excitation force, in one pass.
 
     Each run is integrated with exactly the arithmetic of :func:`run` (same operations in the
@@ -261,6 +335,9 @@ def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit, x_s
         |x| above which a run is declared diverged, m.
     x_stroke : float
         Stroke limit, m: samples with |x| above it are counted (``inf`` for none).
+    mode : (R,) int64
+        Saturation mode of each run (``SAT_*``); runs not in ``SAT_PER_TERM`` take the
+        scalar path whenever their force is limited.
 
     Returns
     -------
@@ -281,6 +358,7 @@ def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit, x_s
     q = np.zeros(R)
     fdv = np.zeros(R)
     fsv = np.zeros(R)
+    satv = np.zeros(R)
     trouble = np.zeros(R, np.bool_)
     active = np.ones(R, np.bool_)
     status = np.zeros(R, np.int64)
@@ -331,7 +409,10 @@ def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit, x_s
             fd_lin = -bp * (wv + gv * qq)
             fs_lin = -sp * (wx + gx * qq)
             tol = 1e-9 * fm
-            ok = (abs(fd_lin) <= fm + tol) & (abs(fs_lin) <= fm + tol)
+            # the other modes take the scalar path every step, so that each run is
+            # bit-identical to its run() call
+            ok = (abs(fd_lin) <= fm + tol) & (abs(fs_lin) <= fm + tol) & (mode[r] == 0)
+            satv[r] = 0.0
             fd = min(max(fd_lin, -fm), fm)
             fs = min(max(fs_lin, -fm), fm)
             fdv[r] = fd
@@ -342,11 +423,12 @@ def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit, x_s
         if n_trouble:
             for r in range(R):
                 if trouble[r]:
-                    qq, fd, fs = _solve_pto(w[0, r], w[1, r], gx, gv, bp_in[h, r],
-                                            sp_in[h, r], fmax[r])
+                    qq, fd, fs, st = solve_pto(w[0, r], w[1, r], gx, gv, bp_in[h, r],
+                                               sp_in[h, r], fmax[r], mode[r])
                     q[r] = qq
                     fdv[r] = fd
                     fsv[r] = fs
+                    satv[r] = st
         for i in range(n):
             gi = g1[i]
             for r in range(R):
@@ -407,8 +489,11 @@ def run_batch(phi, g0, g1, c_rad, fe, hold, bp_in, sp_in, dt, fmax, x_limit, x_s
             a[ACC_MAX_X, r] = ax if ax > a[ACC_MAX_X, r] else a[ACC_MAX_X, r]
             av = abs(v)
             a[ACC_MAX_V, r] = av if av > a[ACC_MAX_V, r] else a[ACC_MAX_V, r]
-            a[ACC_N_SAT_DAMPING, r] += 1.0 if abs(fd) >= fmax[r] else 0.0
-            a[ACC_N_SAT_SPRING, r] += 1.0 if abs(fs) >= fmax[r] else 0.0
+            if mode[r] == SAT_PER_TERM:
+                a[ACC_N_SAT_DAMPING, r] += 1.0 if abs(fd) >= fmax[r] else 0.0
+                a[ACC_N_SAT_SPRING, r] += 1.0 if abs(fs) >= fmax[r] else 0.0
+            else:
+                a[ACC_N_SAT_DAMPING, r] += satv[r]
             a[ACC_N_OVER_STROKE, r] += 1.0 if ax > x_stroke else 0.0
     for r in range(R):
         if active[r]:

@@ -11,7 +11,8 @@ buoy's 1.28 Hz for a Waverider record) the controller
 2. steps the frequency estimator (``ekf``, ``fll`` or ``hht-online``; their own compiled
    steps, one sample at a time) on the estimated force — or, with ``oracle=True``, on the true
    force at that sample;
-3. recomputes the PTO gains from ω̂ (the PTO law of :func:`wectune.control.pto_gains`), which
+3. recomputes the PTO gains from ω̂ (the PTO law of :func:`wectune.control.pto_gains`; the
+   constraint-aware laws also from the estimator's amplitude at that sample), which
    act from ``gain_delay_steps`` simulation steps later on (default: 1 step with the observer,
    the smallest causal delay; 0 with the oracle, the open-loop simulator's timing).
 
@@ -44,7 +45,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from wectune.control.pto import CONTROLLERS, _check_controller
+from wectune.control.pto import (CONTROLLERS, SATURATION, SATURATION_CODES, _check_controller,
+                                 design_limits)
 from wectune.errors import ParameterError
 from wectune.observer import ObserverConfig, build_observer, goodness_of_fit, measurement_noise
 from wectune.sim.discretise import _IdentityCache, discrete_system, state_space_for
@@ -255,7 +257,8 @@ def simulate_closed_loop(fe, db, rss=None, estimator="ekf", controller: str = "p
                          gain_delay_steps: int | None = None, dt_s: float | None = None,
                          interpolation: str = "local", timeseries: bool = False,
                          x_limit_m: float = DEFAULT_X_LIMIT_M,
-                         stroke_limit_m: float | None = None) -> ClosedLoopResult:
+                         stroke_limit_m: float | None = None,
+                         xmax_m: float | None = None) -> ClosedLoopResult:
     """Simulate the body under a PTO retuned online from the motion it measures (causal).
 
     Parameters
@@ -272,10 +275,12 @@ def simulate_closed_loop(fe, db, rss=None, estimator="ekf", controller: str = "p
     estimator : str, (str, dict), mapping or EstimatorSpec
         ``"ekf"``, ``"fll"`` or ``"hht-online"`` with the keyword parameters of
         :func:`wectune.estimators.make_estimator`.
-    controller : {"passive", "reactive"}
-        PTO law.
+    controller : str
+        PTO law, one of :data:`wectune.control.ALL_CONTROLLERS`.
     fmax_N : float or None
-        Saturation of the PTO force (PC) or of each term (RC), N; None for none.
+        Saturation of the PTO force (PC) or of each term (RC), N; of the total force for the
+        constraint-aware laws and the smooth saturations (which also design for it); None
+        for none.
     observer : ObserverConfig, optional
         Observer settings (model, components, band, noise, seed, mismatch, rate); default
         ``ObserverConfig()``.
@@ -296,6 +301,9 @@ def simulate_closed_loop(fe, db, rss=None, estimator="ekf", controller: str = "p
     stroke_limit_m : float, optional
         Stroke limit of the exceedance figure, m (default: the body's draught), as for
         :func:`wectune.sim.simulate`.
+    xmax_m : float, optional
+        Excursion limit the constraint-aware laws design for, m (default: ``stroke_limit_m``,
+        else the body's draught; ``inf`` for none).
 
     Returns
     -------
@@ -330,11 +338,13 @@ def simulate_closed_loop(fe, db, rss=None, estimator="ekf", controller: str = "p
         raise ParameterError("closed loop: observer must be an ObserverConfig")
     return _run(fe, db, rss, estimator, controller, fmax_N, cfg, bool(oracle),
                 gain_delay_steps, DEFAULT_DT_S if dt_s is None else dt_s, interpolation,
-                timeseries, x_limit_m, stroke_limit(db, stroke_limit_m))
+                timeseries, x_limit_m, stroke_limit(db, stroke_limit_m),
+                stroke_limit_m if xmax_m is None else xmax_m)
 
 
 def _run(fe, db, rss, estimator, controller, fmax_N, cfg, oracle, gain_delay_steps, dt_s,
-         interpolation, timeseries, x_limit_m, x_stroke=math.nan) -> ClosedLoopResult:
+         interpolation, timeseries, x_limit_m, x_stroke=math.nan,
+         xmax_m=None) -> ClosedLoopResult:
     from wectune.control.pto import _tables
     from wectune.sim import _closed_loop_kernel as clk
 
@@ -389,11 +399,14 @@ def _run(fe, db, rss, estimator, controller, fmax_N, cfg, oracle, gain_delay_ste
     sp_out = np.zeros(n_ctrl)
     fe_hat = np.zeros(n_obs)
     ts = np.zeros((clk.N_TS, n_sim if timeseries else 0))
-    ctrl_code = clk.CTRL_PASSIVE if controller == "passive" else clk.CTRL_REACTIVE
+    ctrl_code = clk.CTRL_CODES[controller]
+    _, xmax_design = design_limits(db, fmax_N, xmax_m)
+    n_binding = np.zeros(1, dtype=np.int64)
     status, n_done, acc, state, k_done, n_clamped, est_failed = clk.run(
         sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, fe_sim, factor, delay, dt, fmax,
         float(x_limit_m), x_stroke if math.isfinite(x_stroke) else math.inf, ctrl_code,
-        tab.grid, tab.added_mass_kg, tab.damping_N_s_per_m, tab.mass_kg, tab.stiffness_N_per_m,
+        SATURATION_CODES[SATURATION[controller]], float(xmax_design), n_binding, tab.grid,
+        tab.added_mass_kg, tab.damping_N_s_per_m, tab.mass_kg, tab.stiffness_N_per_m,
         tab.lo, tab.hi, code, oracle,
         np.ascontiguousarray(values), dt_in, *ekf, *fll, *hht, model.steps, noise,
         model.phi_bb, model.phi_be, model.phi_ee, model.gain, model.fe_row, model.phi_sim,
@@ -419,6 +432,7 @@ def _run(fe, db, rss, estimator, controller, fmax_N, cfg, oracle, gain_delay_ste
         if keep.any() else math.nan,
         "observer_transient_s": model.transient_s,
         "estimator_failed": int(est_failed),
+        "n_binding": int(n_binding[0]),
         "causal_span_s": causal_span_s(db, dt_in, interpolation),
         "model_setup_s": setup_s,
     })

@@ -18,6 +18,7 @@ import xarray as xr
 
 from wectune.constants import DEFAULT_DT_S, DEFAULT_FMAX_N
 from wectune.control import PTOSchedule
+from wectune.control.pto import SATURATION_CODES
 from wectune.errors import ParameterError
 from wectune.sim import _kernel
 from wectune.sim.discretise import discrete_system, state_space_for
@@ -61,12 +62,12 @@ def _ensure_compiled(kernel: str) -> None:
     # The force comes from a (read-only) PreparedForce: numba types read-only arrays apart.
     if kernel == "run":
         _kernel.run(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n), _read_only(np.zeros(2)),
-                    np.zeros(2), np.zeros(2), 0.1, math.inf, 1.0, math.inf, np.zeros((6, 0)))
+                    np.zeros(2), np.zeros(2), 0.1, math.inf, 1.0, math.inf, np.zeros((6, 0)), 0)
     else:
         _kernel.run_batch(np.eye(n), np.zeros(n), np.zeros(n), np.zeros(n),
                           _read_only(np.zeros(2)), _read_only(np.zeros(2, dtype=np.int64)),
                           np.zeros((1, 1)), np.zeros((1, 1)), 0.1, np.full(1, math.inf), 1.0,
-                          math.inf)
+                          math.inf, np.zeros(1, dtype=np.int64))
     _COMPILED.add(kernel)
 
 
@@ -218,7 +219,9 @@ def simulate(fe, db, schedule: PTOSchedule, *, fmax_N: float | None = DEFAULT_FM
         frequency, or :meth:`PTOSchedule.custom`): a constant or a series on the force's
         input grid, each value held until the next input sample (zero-order hold, causal).
     fmax_N : float or None
-        Saturation of the PTO force (PC) or of each term (RC), N; ``None`` or ``inf`` for none.
+        Saturation of the PTO force (PC) or of each term (RC), N; of the total force for the
+        schedule's ``saturation`` ``total`` / ``soft`` (the constraint-aware laws); ``None``
+        or ``inf`` for none.
     dt_s : float, optional
         Largest simulation step, s (default: the step a PreparedForce was prepared for, else
         ``DEFAULT_DT_S``). The step used is the largest one ≤ ``dt_s`` that divides the
@@ -276,7 +279,8 @@ def simulate(fe, db, schedule: PTOSchedule, *, fmax_N: float | None = DEFAULT_FM
     x_stroke = stroke_limit(db, stroke_limit_m)
     status, n_done, acc, state = _kernel.run(sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, fe_sim,
                                              bp, sp, dt, fmax, float(x_limit_m),
-                                             _kernel_stroke(x_stroke), ts)
+                                             _kernel_stroke(x_stroke), ts,
+                                             SATURATION_CODES[schedule.saturation])
     metrics = _schedule_metrics(status, n_done, acc, state, sysd, t_sim, schedule, x_stroke)
     series = None
     if timeseries:
@@ -332,6 +336,7 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
     if n_runs == 0:
         return []
     fmax = np.empty(n_runs)
+    modes = np.zeros(n_runs, dtype=np.int64)
     bp_in = np.empty((n_in, n_runs))
     sp_in = np.empty((n_in, n_runs))
     schedules = []
@@ -344,6 +349,7 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
             raise ParameterError(f"simulate_many: run {r}: fmax_N must be positive (or None "
                                  f"for no saturation), got {fmax_N!r}")
         fmax[r] = f
+        modes[r] = SATURATION_CODES[schedule.saturation]
         where = f"simulate_many: run {r}: "
         bp_in[:, r] = _on_input_grid(schedule.damping_N_s_per_m, n_in, where + "PTO damping")
         sp_in[:, r] = _on_input_grid(schedule.stiffness_N_per_m, n_in,
@@ -356,7 +362,7 @@ def simulate_many(fe, db, runs, *, dt_s: float | None = None, rss=None,
     x_stroke = stroke_limit(db, stroke_limit_m)
     status, n_done, acc, state = _kernel.run_batch(
         sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, force.fe_sim_N, force.hold_index, bp_in,
-        sp_in, dt, fmax, float(x_limit_m), _kernel_stroke(x_stroke))
+        sp_in, dt, fmax, float(x_limit_m), _kernel_stroke(x_stroke), modes)
     results = []
     for r, schedule in enumerate(schedules):
         m = _schedule_metrics(int(status[r]), int(n_done[r]), acc[r], state[:, r], sysd,
@@ -399,7 +405,8 @@ METRICS: dict[str, tuple[str, str]] = {
     "energy_balance_rel_error": ("1", "relative residual of the energy balance"),
     "n_clamped": ("1", "PTO tuning frequencies clamped to the database grid or replaced"),
     "n_nonfinite": ("1", "non-finite PTO tuning frequencies (held from the last finite)"),
-    "n_saturated_damping": ("1", "steps with the damping term (PC: the force) saturated"),
+    "n_saturated_damping": ("1", "steps with the damping term (PC: the force; total or soft "
+                                 "saturation: the total force) saturated"),
     "n_saturated_spring": ("1", "steps with the spring term saturated"),
     "diverged_at_s": ("s", "time the run diverged (NaN: it did not)"),
     "duration_s": ("s", "simulated duration"),
