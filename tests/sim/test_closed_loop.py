@@ -35,11 +35,17 @@ def _same(a, b) -> bool:
 
 @pytest.mark.parametrize("method", ESTIMATORS)
 @pytest.mark.parametrize("controller,fmax", [("passive", 5e5), ("reactive", 5e5),
-                                             ("reactive", None)])
+                                             ("reactive", None), ("passive-opt", 5e5),
+                                             ("reactive-opt", 5e5), ("reactive-opt", 2e5),
+                                             ("reactive-total", 5e5), ("reactive-soft", 5e5)])
 def test_oracle_reproduces_the_open_loop_simulator_bit_for_bit(db, rss, fe_s2, method,
                                                                controller, fmax):
-    omega = make_estimator(method).estimate(fe_s2)["omega_rad_s"].values
-    ref = simulate(fe_s2, db, schedule=pto_gains(controller, omega, db), fmax_N=fmax,
+    est = make_estimator(method).estimate(fe_s2)
+    omega = est["omega_rad_s"].values
+    # the constraint-aware laws read the estimator's amplitude (same sample) and the limits
+    ref = simulate(fe_s2, db, schedule=pto_gains(controller, omega, db,
+                                                 amplitude_N=est["amplitude"].values,
+                                                 fmax_N=fmax), fmax_N=fmax,
                    rss=rss).metrics
     res = simulate_closed_loop(fe_s2, db, rss, method, controller, fmax, oracle=True,
                                interpolation="band-limited").metrics

@@ -309,7 +309,7 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
                 for k in cases.constraints:
                     metrics[(e.name, c, k.name)] = {"status": est.error}
                 continue
-            gains = pto_gains(c, est.series, db)
+            gains = None if c in AMPLITUDE_CONTROLLERS else pto_gains(c, est.series, db)
             for k in cases.constraints:
                 if c in AMPLITUDE_CONTROLLERS:
                     # the constraint-aware laws design for each constraint's limit

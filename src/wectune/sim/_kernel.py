@@ -106,36 +106,44 @@ def _solve_pto_total(wx, wv, gx, gv, bp, sp, fmax, mode):
     (``SAT_TOTAL``) or ``fmax tanh(·/fmax)`` (``SAT_SOFT``); both terms scaled by q / f.
     Returns (q, fd, fs, saturated) with saturated 1 where the limit acts (clip: |q| = fmax;
     soft: the unlimited force exceeds fmax)."""
+    # The unlimited root with the arithmetic of _solve_pto's unsaturated mode, so that a
+    # step where the limit does not act is the paper's step bit for bit.
+    den = 1.0
+    den += bp * gv
+    rhs = 0.0
+    rhs -= bp * wv
+    den += sp * gx
+    rhs -= sp * wx
+    q0 = rhs / den
+    fd0 = -bp * (wv + gv * q0)
+    fs0 = -sp * (wx + gx * q0)
+    if not (fmax < np.inf):
+        return fd0 + fs0, fd0, fs0, 0
+    if mode == SAT_TOTAL and abs(fd0 + fs0) <= fmax:
+        return fd0 + fs0, fd0, fs0, 0
     # f(q) = a − c q is the unlimited total force once the new state is w + Γ1 q.
     a = -bp * wv - sp * wx
     c = bp * gv + sp * gx
     q_lin = a / (1.0 + c)
     if mode == SAT_TOTAL:
-        if abs(q_lin) <= fmax:
-            q = q_lin
-            sat = 0
-        elif q_lin > 0.0:
+        if q_lin > 0.0:
             q = fmax
             sat = 1
         else:
             q = -fmax
             sat = 1
     else:
-        if not (fmax < np.inf):
-            q = q_lin
-            sat = 0
-        else:
-            # Newton on g(q) = q − F tanh((a − c q)/F): g' = 1 + c sech² > 0 (|c| ≪ 1).
-            q = fmax * np.tanh(q_lin / fmax)
-            for _ in range(30):
-                th = np.tanh((a - c * q) / fmax)
-                g = q - fmax * th
-                dg = 1.0 + c * (1.0 - th * th)
-                step = g / dg
-                q -= step
-                if abs(step) <= 1e-13 * fmax:
-                    break
-            sat = 1 if abs(a - c * q) > fmax else 0
+        # Newton on g(q) = q − F tanh((a − c q)/F): g' = 1 + c sech² > 0 (|c| ≪ 1).
+        q = fmax * np.tanh(q_lin / fmax)
+        for _ in range(30):
+            th = np.tanh((a - c * q) / fmax)
+            g = q - fmax * th
+            dg = 1.0 + c * (1.0 - th * th)
+            step = g / dg
+            q -= step
+            if abs(step) <= 1e-13 * fmax:
+                break
+        sat = 1 if abs(a - c * q) > fmax else 0
     fd_lin = -bp * (wv + gv * q)
     f_lin = fd_lin - sp * (wx + gx * q)
     if f_lin != 0.0:
