@@ -6,10 +6,12 @@ IMF at the window's right end is returned (otherwise the last estimate is held).
 compiled, so the closed-loop simulation calls it inside its own compiled loop.
 
 Integer parameters ``ip``: window_n, min_n, update_every, ext_n, pad_n, ar_order, max_imfs
-(≤ 0: ⌊log₂ n⌋ − 1 of the decomposed length), fit_n (samples the AR predictors are fitted to). Float parameters ``fp``: dt_s, omega_lo,
-omega_hi, omega0. Integer state ``ist``: samples seen, updates, failed sifts, clamped, negative,
+(≤ 0: ⌊log₂ n⌋ − 1 of the decomposed length), fit_n (samples the AR predictors are fitted to),
+sift (0 plain, 1 masked), mask phases. Float parameters ``fp``: dt_s, omega_lo, omega_hi,
+omega0, mask amplitude (over the window's standard deviation). Integer state ``ist``: samples seen, updates, failed sifts, clamped, negative,
 end fallbacks, length of the cached Hilbert kernel. Float state ``fst``: [last estimate, the
-dominant IMF's instantaneous amplitude at the window's end at the last update].
+dominant IMF's instantaneous amplitude at the window's end at the last update; before the
+first update, √2 × the RMS of the samples seen (the amplitude of a sinusoid of that power)].
 """
 from __future__ import annotations
 
@@ -20,10 +22,11 @@ from numba import njit
 
 from wectune.estimators import _sift
 
-IP_WINDOW, IP_MIN, IP_EVERY, IP_EXT, IP_PAD, IP_ORDER, IP_MAX_IMFS, IP_FIT = range(8)
-FP_DT, FP_LO, FP_HI, FP_OMEGA0 = range(4)
+IP_WINDOW, IP_MIN, IP_EVERY, IP_EXT, IP_PAD, IP_ORDER, IP_MAX_IMFS, IP_FIT, IP_SIFT, \
+    IP_PHASES = range(10)
+FP_DT, FP_LO, FP_HI, FP_OMEGA0, FP_MASK_AMP = range(5)
 IS_COUNT, IS_UPDATES, IS_FAILED, IS_CLAMPED, IS_NEGATIVE, IS_FALLBACK, IS_KH_N = range(7)
-N_IP, N_FP, N_IST, N_FST = 8, 4, 7, 2
+N_IP, N_FP, N_IST, N_FST = 10, 5, 7, 2
 
 
 @njit(cache=True)
@@ -151,7 +154,13 @@ def end_frequency(x, nw, ip, fp, ist, kh, amp_out):
     if ip[IP_MAX_IMFS] > 0:
         cap = min(cap, ip[IP_MAX_IMFS])
     # 2. EMD (emd's sift with parabolic extrema, compiled)
-    imfs, resid, status, iters = _sift._sift(xe, cap, True, _sift.SD_THRESH, _sift.MAX_ITERS)
+    if ip[IP_SIFT] == 1:
+        imfs, resid, status, iters = _sift._mask_sift(xe, cap, True, _sift.SD_THRESH,
+                                                      _sift.MAX_ITERS, fp[FP_MASK_AMP],
+                                                      ip[IP_PHASES])
+    else:
+        imfs, resid, status, iters = _sift._sift(xe, cap, True, _sift.SD_THRESH,
+                                                 _sift.MAX_ITERS)
     if status != _sift.OK or imfs.shape[0] == 0:
         return math.nan
     # 3. dominant IMF: largest energy over the window
@@ -216,6 +225,13 @@ def step(y, hist, ip, fp, ist, fst, kh):
     hist[wn - 1] = y
     ist[IS_COUNT] += 1
     count = ist[IS_COUNT]
+    if ist[IS_UPDATES] == 0:
+        # no decomposition yet: the amplitude of a sinusoid with the power seen so far
+        nw0 = min(count, wn)
+        acc = 0.0
+        for i in range(wn - nw0, wn):
+            acc += hist[i] * hist[i]
+        fst[1] = math.sqrt(2.0 * acc / nw0)
     if count < ip[IP_MIN] or (count - ip[IP_MIN]) % ip[IP_EVERY] != 0:
         return fst[0]
     nw = min(count, wn)

@@ -195,16 +195,24 @@ def _envelope(locs, mags, n, out):
 @njit(cache=True)
 def _next_imf(proto, parabolic, sd_thresh, max_iters, upper, lower):
     """Sift ``proto`` in place into one IMF; return (iterations, converged)."""
+    it, ok, _ = _next_imf_flag(proto, parabolic, sd_thresh, max_iters, upper, lower)
+    return it, ok
+
+
+@njit(cache=True)
+def _next_imf_flag(proto, parabolic, sd_thresh, max_iters, upper, lower):
+    """:func:`_next_imf`, also returning emd's ``continue_flag``: False when the proto-IMF
+    ran out of extrema (no envelope), as emd's ``get_next_imf`` reports it."""
     n = proto.size
     niters = 0
     while True:
         if niters > max_iters:
-            return niters, False
+            return niters, False, True
         niters += 1
         ul, um = _padded_extrema(proto, 1.0, parabolic)
         ll, lm = _padded_extrema(proto, -1.0, parabolic)
         if ul.size == 0 or ll.size == 0:
-            return niters, True
+            return niters, True, False
         _envelope(ul, um, n, upper)
         _envelope(ll, lm, n, lower)
         num = 0.0
@@ -216,7 +224,7 @@ def _next_imf(proto, parabolic, sd_thresh, max_iters, upper, lower):
             den += nxt * nxt
             proto[i] = nxt
         if num / den < sd_thresh:
-            return niters, True
+            return niters, True, True
 
 
 @njit(cache=True)
@@ -261,6 +269,92 @@ def _sift(x, max_imfs, parabolic, sd_thresh, max_iters):
         if e_r > 0.0 and 20.0 * math.log10(e_x) - 20.0 * math.log10(e_r) > ENERGY_THRESH_DB:
             break
     return imfs[:layer], resid, OK, total_iters
+
+
+@njit(cache=True)
+def _mask_sift(x, max_imfs, parabolic, sd_thresh, max_iters, mask_amp, nphases):
+    """emd 0.8.1's ``mask_sift(x, max_imfs, mask_amp, mask_amp_mode="ratio_sig",
+    mask_freqs="zc", mask_step_factor=2, nphases)`` with numpy padding, compiled.
+
+    The first mask frequency is the zero-crossing rate of the plain first IMF (cycles per
+    sample, ``crossings / n / 2``), halved for each further IMF; each IMF is the mean over
+    ``nphases`` phases (uniform on [0, 2π)) of the first IMF of the residue plus the mask
+    ``mask_amp · std(x) · cos(2π z t + φ)``, minus that mask. Stops after ``max_imfs`` IMFs,
+    when an IMF is negligible (Σ|c| < 1e-8), or when no phase's proto-IMF kept its extrema.
+    Returns (imfs, residue, status, iterations) like :func:`_sift`.
+    """
+    n = x.size
+    imfs = np.zeros((max_imfs, n))
+    upper = np.empty(n)
+    lower = np.empty(n)
+    total_iters = 0
+    if _count_strict(x, 1.0) < 2 or _count_strict(x, -1.0) < 2:
+        return imfs[:0], x.copy(), TOO_FEW_EXTREMA, 0
+    first = x.copy()
+    it, ok, _ = _next_imf_flag(first, parabolic, sd_thresh, max_iters, upper, lower)
+    total_iters += it
+    if not ok:
+        return imfs[:0], x.copy(), NOT_CONVERGED, total_iters
+    crossings = 0
+    for i in range(n - 1):
+        if np.sign(first[i + 1]) != np.sign(first[i]):
+            crossings += 1
+    z = crossings / n / 2.0
+    mean = 0.0
+    for i in range(n):
+        mean += x[i]
+    mean /= n
+    var = 0.0
+    for i in range(n):
+        var += (x[i] - mean) ** 2
+    amp = mask_amp * math.sqrt(var / n)
+    resid = x.copy()
+    proto = np.empty(n)
+    acc = np.empty(n)
+    layer = 0
+    while True:
+        zf = z / 2.0 ** layer * 2.0 * math.pi
+        for i in range(n):
+            acc[i] = 0.0
+        any_continue = False
+        for p in range(nphases):
+            ph = 2.0 * math.pi * p / nphases
+            for i in range(n):
+                proto[i] = resid[i] + amp * math.cos(zf * i + ph)
+            it, ok, cont = _next_imf_flag(proto, parabolic, sd_thresh, max_iters, upper,
+                                          lower)
+            total_iters += it
+            if not ok:
+                return imfs[:layer], resid, NOT_CONVERGED, total_iters
+            any_continue = any_continue or cont
+            for i in range(n):
+                acc[i] += proto[i] - amp * math.cos(zf * i + ph)
+        s_abs = 0.0
+        for i in range(n):
+            imfs[layer, i] = acc[i] / nphases
+            s_abs += abs(imfs[layer, i])
+        layer += 1
+        for i in range(n):
+            tot = imfs[0, i]
+            for k in range(1, layer):
+                tot += imfs[k, i]
+            resid[i] = x[i] - tot
+        if layer == max_imfs or s_abs < SIFT_THRESH or not any_continue:
+            break
+    return imfs[:layer], resid, OK, total_iters
+
+
+def mask_sift(x: np.ndarray, max_imfs: int, parabolic_extrema: bool = True,
+              mask_amp: float = 1.0, nphases: int = 4, sd_thresh: float = SD_THRESH,
+              max_iters: int = MAX_ITERS) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Compiled masked sift (emd 0.8.1's ``mask_sift`` with numpy padding, see
+    :func:`_mask_sift`); arguments and returns as :func:`sift`, plus the mask amplitude over
+    the record's standard deviation and the number of mask phases."""
+    xx = np.ascontiguousarray(x, dtype=np.float64)
+    imfs, resid, status, iters = _mask_sift(xx, int(max_imfs), bool(parabolic_extrema),
+                                            float(sd_thresh), int(max_iters), float(mask_amp),
+                                            int(nphases))
+    return np.ascontiguousarray(imfs), resid, int(status), int(iters)
 
 
 def sift(x: np.ndarray, max_imfs: int, parabolic_extrema: bool = True,

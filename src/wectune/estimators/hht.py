@@ -28,6 +28,21 @@ Steps:
    modes ride together) is clipped to [omega_min, omega_max] (default [0.1, 0.9 π/Ts]) and
    counted (``n_clamped``; ``n_negative`` for samples with ω < 0 before clipping).
 
+Mode mixing (one IMF carrying several scales, or one scale split over IMFs, the paper's stated
+future work) is mitigated by ``sift``: ``"mask"`` (masked sift, Deering & Kaiser 2005: each
+IMF the mean over ``mask_phases`` phases of the first IMF of the signal plus a sinusoidal mask
+of amplitude ``mask_amp`` × std, the mask frequency from the zero crossings of the plain first
+IMF and halved for each further IMF), ``"ensemble"`` (EEMD, Wu & Huang 2009: the mean IMFs of
+``ensemble_size`` sifts of the signal plus white noise of ``ensemble_noise`` × std) or
+``"ceemdan"`` (complete ensemble EMD with adaptive noise, Torres et al. 2011). The masked sift
+is compiled (:func:`wectune.estimators._sift.mask_sift`, emd's ``mask_sift`` step for step, to
+~1e-14, tested; the online HHT runs it too); ``library="emd"`` runs
+:func:`emd.sift.mask_sift` itself with the same first mask frequency (the zero-crossing rate
+of the first IMF sifted with parabolic extrema; emd's own ``"zc"`` rule sifts that IMF without
+them). The ensembles run ``emd``'s implementations (:func:`emd.sift.ensemble_sift`,
+:func:`emd.sift.complete_ensemble_sift`) with the same extrema options as the plain sift; their
+noise is drawn from ``seed`` (NumPy's global generator, which emd uses, is restored after).
+
 :func:`hilbert_spectrum` gives the time × frequency amplitude distribution of chosen IMFs.
 """
 from __future__ import annotations
@@ -47,6 +62,8 @@ from wectune.estimators._common import (as_signal, check_optional_positive, chec
                                         make_dataset)
 
 LIBRARIES = ("compiled", "emd", "pyemd")
+#: Sifts of the decomposition: the plain EMD, and three mitigations of mode mixing.
+SIFTS = ("plain", "mask", "ensemble", "ceemdan")
 _MIN_SAMPLES = 64
 _MIN_EXTREMA = 4  # the sift needs maxima and minima to build both envelopes
 
@@ -73,6 +90,20 @@ class HHTConfig:
         Length at each end documented as affected by end effects (s). Default 60.
     omega_min_rad_s, omega_max_rad_s : float, optional
         Clip band of the instantaneous frequency; default [0.1, 0.9 π/Ts].
+    sift : str
+        ``"plain"`` (default), ``"mask"``, ``"ensemble"`` or ``"ceemdan"`` (module docstring);
+        the masked sift runs compiled or with ``library="emd"``, the ensembles need
+        ``library="emd"`` (their default).
+    ensemble_size : int
+        Noise realisations of ``ensemble`` / ``ceemdan``. Default 8.
+    ensemble_noise : float
+        Their noise standard deviation over the signal's. Default 0.2 (emd's).
+    mask_amp : float
+        Mask amplitude over the signal's standard deviation (``mask``). Default 1 (emd's).
+    mask_phases : int
+        Mask phases per IMF (``mask``). Default 4 (emd's).
+    seed : int
+        Seed of the ensemble's noise. Default 0.
     """
 
     library: str | None = None
@@ -82,13 +113,35 @@ class HHTConfig:
     end_effect_s: float = 60.0
     omega_min_rad_s: float = 0.1
     omega_max_rad_s: float | None = None
+    sift: str = "plain"
+    ensemble_size: int = 8
+    ensemble_noise: float = 0.2
+    mask_amp: float = 1.0
+    mask_phases: int = 4
+    seed: int = 0
 
     def __post_init__(self) -> None:
         if not isinstance(self.parabolic_extrema, bool):
             raise ParameterError(f"parabolic_extrema must be true or false, got "
                                  f"{self.parabolic_extrema!r}")
+        if self.sift not in SIFTS:
+            raise ParameterError(f"sift must be one of {list(SIFTS)}, got {self.sift!r}")
+        for name, low in (("ensemble_size", 1), ("mask_phases", 1), ("seed", 0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+                raise ParameterError(f"{name} must be an integer >= {low}, got {v!r}")
+            object.__setattr__(self, name, int(v))
+        for name in ("ensemble_noise", "mask_amp"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
         if self.library is None:
-            object.__setattr__(self, "library", "compiled" if self.parabolic_extrema else "emd")
+            object.__setattr__(self, "library", "compiled" if (
+                self.parabolic_extrema and self.sift in ("plain", "mask")) else "emd")
+        if self.sift in ("ensemble", "ceemdan") and self.library != "emd":
+            raise ParameterError(f"sift={self.sift!r} runs emd's implementation: it needs "
+                                 f"library='emd', got library={self.library!r}")
+        if self.sift == "mask" and self.library == "pyemd":
+            raise ParameterError("sift='mask' runs compiled or with library='emd', not "
+                                 "library='pyemd'")
         if self.library not in LIBRARIES:
             raise ParameterError(f"library must be one of {list(LIBRARIES)}, got "
                                  f"{self.library!r}")
@@ -133,6 +186,63 @@ def _count_extrema(x: np.ndarray) -> int:
     d = np.diff(x)
     d = d[d != 0.0]
     return int(np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])))
+
+
+def mitigated_sift(x: np.ndarray, max_imfs: int, config: "HHTConfig"
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """EMD of ``x`` by the mode-mixing mitigation ``config.sift`` (emd's implementations):
+    (imfs (n_imf, n), residue (n,)), highest frequency first.
+
+    Raises
+    ------
+    DataError
+        If ``x`` has too few extrema to sift, or emd's sift fails on it.
+    """
+    n_ext = _count_extrema(x)
+    if n_ext < _MIN_EXTREMA:
+        raise DataError(f"hht: signal has {n_ext} extrema; EMD needs at least {_MIN_EXTREMA}")
+    if config.sift == "mask" and config.library == "compiled":
+        imfs, residual, status, _ = _sift.mask_sift(x, max_imfs, config.parabolic_extrema,
+                                                    config.mask_amp, config.mask_phases)
+        if status == _sift.NOT_CONVERGED:
+            raise DataError(f"hht: the masked sift of IMF {imfs.shape[0] + 1} did not "
+                            f"converge in {_sift.MAX_ITERS} iterations")
+        return imfs, residual
+    from wectune._optional import require
+
+    emd = require("emd", "emd", f"the HHT with sift={config.sift!r}")
+    extrema_opts = ({"parabolic_extrema": True, "method": "numpypad"}
+                    if config.parabolic_extrema else None)
+    state = np.random.get_state()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            if config.sift == "mask":
+                first, _ = emd.sift.get_next_imf(x, extrema_opts=extrema_opts)
+                z = float(np.count_nonzero(np.diff(np.sign(first[:, 0])))) / x.size / 2
+                out = emd.sift.mask_sift(x, max_imfs=max_imfs, mask_amp=config.mask_amp,
+                                         mask_amp_mode="ratio_sig", mask_freqs=z,
+                                         nphases=config.mask_phases,
+                                         extrema_opts=extrema_opts)
+            elif config.sift == "ensemble":
+                out = emd.sift.ensemble_sift(x, nensembles=config.ensemble_size,
+                                             ensemble_noise=config.ensemble_noise,
+                                             noise_seed=config.seed, max_imfs=max_imfs,
+                                             extrema_opts=extrema_opts)
+            else:
+                out = emd.sift.complete_ensemble_sift(x, nensembles=config.ensemble_size,
+                                                      ensemble_noise=config.ensemble_noise,
+                                                      noise_seed=config.seed,
+                                                      max_imfs=max_imfs,
+                                                      extrema_opts=extrema_opts)
+            if isinstance(out, tuple):  # (imfs, noise) when emd returns the noise too
+                out = out[0]
+    except (ValueError, np.linalg.LinAlgError, emd.sift.EMDSiftCovergeError) as exc:
+        raise DataError(f"hht: the {config.sift} sift failed: {exc}") from None
+    finally:
+        np.random.set_state(state)
+    imfs = np.ascontiguousarray(np.asarray(out, dtype=float).T)
+    return imfs, x - imfs.sum(axis=0)
 
 
 def sift(x: np.ndarray, max_imfs: int, library: str = "compiled",
@@ -249,11 +359,19 @@ class HHTEstimator:
         cap = imf_cap(n_samples)
         return cap if self.config.max_imfs is None else min(cap, self.config.max_imfs)
 
+    def _sift(self, y: np.ndarray, cap: int) -> tuple[np.ndarray, np.ndarray]:
+        if self.config.sift == "plain":
+            return sift(y, cap, self.config.library, self.config.parabolic_extrema)
+        # the mitigations sift the signal scaled to unit standard deviation (their mask and
+        # noise amplitudes are relative to it anyway), then scale the IMFs back
+        scale = float(np.std(y))
+        imfs, residual = mitigated_sift(y / scale, cap, self.config)
+        return imfs * scale, residual * scale
+
     def decompose(self, signal: Any, dt_s: float | None = None) -> xr.Dataset:
         """EMD of a record: Dataset with ``imfs`` (imf, time), ``residue`` and energy fractions."""
         y, time_s, dt = as_signal(signal, dt_s, method=self.method, min_samples=_MIN_SAMPLES)
-        imfs, residual = sift(y, self.n_imfs_cap(y.size), self.config.library,
-                            self.config.parabolic_extrema)
+        imfs, residual = self._sift(y, self.n_imfs_cap(y.size))
         energy = np.sum(imfs * imfs, axis=1) / np.sum(y * y)
         return xr.Dataset(
             {"imfs": (("imf", "time"), imfs, {"units": "", "long_name": "intrinsic mode function"}),
@@ -269,7 +387,7 @@ class HHTEstimator:
         """Instantaneous frequency, amplitude and phase of the dominant IMF of a record."""
         y, time_s, dt = as_signal(signal, dt_s, method=self.method, min_samples=_MIN_SAMPLES)
         cap = self.n_imfs_cap(y.size)
-        imfs, _ = sift(y, cap, self.config.library, self.config.parabolic_extrema)
+        imfs, _ = self._sift(y, cap)
         energy = np.sum(imfs * imfs, axis=1) / np.sum(y * y)
         d = int(np.argmax(energy))
         z, n_fallback = analytic_signal(imfs[d], int(round(self.config.pad_s / dt)))

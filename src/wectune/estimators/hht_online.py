@@ -54,6 +54,10 @@ from wectune.estimators._common import (as_chunk, as_signal, check_dt, check_opt
 _MIN_SAMPLES = 64
 
 
+#: Sifts the online HHT can run (the ensembles are too costly per update).
+ONLINE_SIFTS = ("plain", "mask")
+
+
 @dataclasses.dataclass(frozen=True)
 class HHTOnlineConfig:
     """Parameters of the online HHT (validated on construction).
@@ -82,6 +86,14 @@ class HHTOnlineConfig:
         Estimate before the first update, rad/s. Default 0.7.
     omega_min_rad_s, omega_max_rad_s : float, optional
         Clip band; default [0.1, 0.9 π/Ts].
+    sift : str
+        ``"plain"`` (default) or ``"mask"``: the window's EMD by the compiled masked sift
+        (mode-mixing mitigation, :func:`wectune.estimators._sift.mask_sift`, as the offline
+        HHT's ``sift="mask"``).
+    mask_amp : float
+        Mask amplitude over the window's standard deviation. Default 1.
+    mask_phases : int
+        Mask phases per IMF. Default 4.
     """
 
     window_s: float = 300.0
@@ -95,9 +107,15 @@ class HHTOnlineConfig:
     omega0_rad_s: float = 0.7
     omega_min_rad_s: float = 0.1
     omega_max_rad_s: float | None = None
+    sift: str = "plain"
+    mask_amp: float = 1.0
+    mask_phases: int = 4
 
     def __post_init__(self) -> None:
-        for name in ("window_s", "min_window_s", "omega0_rad_s", "omega_min_rad_s", "ar_fit_s"):
+        if self.sift not in ONLINE_SIFTS:
+            raise ParameterError(f"sift must be one of {list(ONLINE_SIFTS)}, got "
+                                 f"{self.sift!r} (the ensembles are offline only)")
+        for name in ("window_s", "mask_amp", "min_window_s", "omega0_rad_s", "omega_min_rad_s", "ar_fit_s"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
         for name in ("extension_s", "pad_s"):
             try:
@@ -110,7 +128,8 @@ class HHTOnlineConfig:
             object.__setattr__(self, name, v)
         object.__setattr__(self, "omega_max_rad_s",
                            check_optional_positive("omega_max_rad_s", self.omega_max_rad_s))
-        for name, lo in (("update_every", 1), ("ar_order", 1), ("max_imfs", 1)):
+        for name, lo in (("update_every", 1), ("ar_order", 1), ("max_imfs", 1),
+                         ("mask_phases", 1)):
             v = getattr(self, name)
             if v is None and name == "max_imfs":
                 continue
@@ -155,6 +174,8 @@ class HHTOnlineConfig:
                                  f"at dt_s = {dt_s}; at least {4 * self.ar_order + 2} are needed "
                                  f"for an AR({self.ar_order}) fit")
         ip[_k.IP_FIT] = fit_n
+        ip[_k.IP_SIFT] = ONLINE_SIFTS.index(self.sift)
+        ip[_k.IP_PHASES] = self.mask_phases
         return ip
 
 
@@ -183,7 +204,7 @@ class HHTOnlineEstimator:
         cfg = self.config
         self._lo, self._hi = cfg.band(self._dt)
         self._ip = cfg.integer_parameters(self._dt)
-        self._fp = np.array([self._dt, self._lo, self._hi, cfg.omega0_rad_s])
+        self._fp = np.array([self._dt, self._lo, self._hi, cfg.omega0_rad_s, cfg.mask_amp])
         self._hist = np.zeros(int(self._ip[_k.IP_WINDOW]))
         self._ist = np.zeros(_k.N_IST, dtype=np.int64)
         self._fst = np.array([cfg.omega0_rad_s, 0.0])

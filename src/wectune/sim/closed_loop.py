@@ -199,7 +199,7 @@ def _estimator_arrays(method: str, params: dict, dt_ctrl: float):
     zi = np.zeros(1, dtype=np.int64)
     ekf = (np.zeros(3), np.eye(3), np.eye(3), 1.0, 0.1, 1.0, 0.0, 1.0, np.zeros(3))
     fll = (np.zeros(7), 1.0, 0.1, 0, 1.0, 1.0, 0.1, 1.0)
-    hht = (z1.copy(), zi.copy(), np.ones(4), np.zeros(7, dtype=np.int64), z1.copy(), z1.copy())
+    hht = (z1.copy(), zi.copy(), np.ones(5), np.zeros(7, dtype=np.int64), z1.copy(), z1.copy())
     if method == "ekf":
         from wectune.sim._closed_loop_kernel import EST_EKF as code
 
