@@ -10,7 +10,8 @@ as JSON (and, with --per-record, every record's numbers). The excursion limit is
 draught (4 m); the force limit 500 kN (``--fmax``).
 
     PYTHONPATH=src python benchmarks/laws_hebrides.py [--records N] [--fmax 5e5] \
-        [--estimators ekf,fll,hht,hht-online] [--hht-sift plain,mask,ensemble] [--out F.json]
+        [--estimators ekf,fll,hht,hht-online,hht-online:sift=mask] \
+        [--hht-sift plain,mask,ensemble,ceemdan] [--out F.json]
 """
 from __future__ import annotations
 
@@ -40,32 +41,53 @@ def main() -> None:
                          "ensemble, ceemdan)")
     ap.add_argument("--controllers", default=",".join(CONTROLLERS))
     ap.add_argument("--per-record", action="store_true")
+    ap.add_argument("--bound", action="store_true",
+                    help="also the constrained optimum of each record (wectune.bound): at Fmax "
+                         "(2 Fmax for the paper's RC), and at Fmax with |x| <= 4 m; each "
+                         "method's mean fraction of them")
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
 
     from wectune.pipeline import CaseSet, ConstraintSpec, load_context, run_record
-    from wectune.pipeline.cases import estimator_spec
+    from wectune.pipeline.cases import estimator_spec, parse_param
     from wectune.waves import load_record
 
     files = sorted(p for p in HEBRIDES.iterdir() if p.suffix == ".raw")[:args.records]
     estimators = []
-    for m in args.estimators.split(","):
-        if m == "hht":
+    for entry in args.estimators.split(","):
+        # "method" or "method:key=value:key=value" (e.g. hht:sift=mask)
+        method, *kvs = entry.split(":")
+        params = dict(parse_param(kv) for kv in kvs)
+        if method == "hht" and not params:
             for sift in args.hht_sift.split(","):
-                params = {} if sift == "plain" else {"sift": sift}
-                estimators.append(estimator_spec("hht", name=f"HHT-{sift}" if sift != "plain"
-                                                 else "HHT", params=params))
-        else:
-            estimators.append(estimator_spec(m))
+                p = {} if sift == "plain" else {"sift": sift}
+                estimators.append(estimator_spec("hht", name="HHT" + ("" if sift == "plain"
+                                                                      else f"-{sift}"),
+                                                 params=p))
+            continue
+        label = method.upper() + "".join(f"-{v}" for v in params.values())
+        estimators.append(estimator_spec(method, name=label, params=params))
     controllers = tuple(args.controllers.split(","))
     cases = CaseSet(tuple(estimators), controllers,
                     (ConstraintSpec("limit", args.fmax),))
     ctx = load_context()
     rows = []
     t0 = time.perf_counter()
+    bounds = {}
     for path in files:
         rec = load_record(str(path))
         res = run_record(rec, cases, ctx)
+        if args.bound:
+            from wectune.bound import BoundConfig, constrained_optimum
+            from wectune.pipeline.record import record_force
+
+            fe = record_force(rec, ctx)
+            bounds[path.name] = {
+                name: float(constrained_optimum(fe, ctx.db, cfg)["mean_power_W"])
+                for name, cfg in (("force", BoundConfig(fmax_N=args.fmax)),
+                                  ("force_2fmax", BoundConfig(fmax_N=2 * args.fmax)),
+                                  ("force_stroke", BoundConfig(fmax_N=args.fmax,
+                                                               xmax_m=4.0)))}
         ds = res.dataset
         for e in ds["estimator"].values:
             for c in ds["controller"].values:
@@ -88,10 +110,18 @@ def main() -> None:
                 summary[key][f"mean_{k}"] = float(np.mean(v)) if v.size else math.nan
             v = np.array([r["max_excursion_m"] for r in sel])
             summary[key]["n_records_beyond_draught"] = int(np.count_nonzero(v > 4.0))
+            if bounds:
+                # the paper's RC may reach 2 Fmax: it is compared with the bound at 2 Fmax
+                limit = "force_2fmax" if c == "reactive" else "force"
+                for name, b in (("bound", limit), ("bound_force_stroke", "force_stroke")):
+                    f = np.array([r["mean_power_W"] / bounds[r["record"]][b] for r in sel])
+                    summary[key][f"mean_fraction_of_{name}"] = float(np.mean(f))
     out = {"fmax_N": args.fmax, "xmax_m": 4.0, "n_records": len(files),
            "elapsed_s": elapsed, "summary": summary}
     if args.per_record:
         out["records"] = rows
+        if bounds:
+            out["bounds_W"] = bounds
     text = json.dumps(out, indent=1)
     if args.out:
         Path(args.out).write_text(text)
