@@ -145,11 +145,15 @@ def _solve_pto_total(wx, wv, gx, gv, bp, sp, fmax, mode):
                 break
         sat = 1 if abs(a - c * q) > fmax else 0
     fd_lin = -bp * (wv + gv * q)
-    f_lin = fd_lin - sp * (wx + gx * q)
-    if f_lin != 0.0:
-        fd = fd_lin * (q / f_lin)
-    else:
-        fd = 0.0
+    fs_lin = -sp * (wx + gx * q)
+    f_lin = fd_lin + fs_lin
+    # both terms scaled by the same factor q / f; the total stays q exactly (within ±Fmax)
+    # and a term that is zero stays exactly zero
+    if fs_lin == 0.0:
+        return q, q, 0.0, sat
+    if fd_lin == 0.0:
+        return q, 0.0, q, sat
+    fd = fd_lin * (q / f_lin)
     return q, fd, q - fd, sat
 
 
