@@ -55,8 +55,12 @@ def main() -> None:
     files = sorted(p for p in HEBRIDES.iterdir() if p.suffix == ".raw")[:args.records]
     estimators = []
     for entry in args.estimators.split(","):
-        # "method" or "method:key=value:key=value" (e.g. hht:sift=mask)
+        # "method" or "method:key=value:key=value" (e.g. hht:sift=mask); a method ending in
+        # "@observed" runs in the causal closed loop on the observer's force estimate
         method, *kvs = entry.split(":")
+        info = "known"
+        if method.endswith("@observed"):
+            method, info = method[:-len("@observed")], "observed"
         params = dict(parse_param(kv) for kv in kvs)
         if method == "hht" and not params:
             for sift in args.hht_sift.split(","):
@@ -66,7 +70,8 @@ def main() -> None:
                                                  params=p))
             continue
         label = method.upper() + "".join(f"-{v}" for v in params.values())
-        estimators.append(estimator_spec(method, name=label, params=params))
+        label += "-observed" if info == "observed" else ""
+        estimators.append(estimator_spec(method, name=label, params=params, information=info))
     controllers = tuple(args.controllers.split(","))
     cases = CaseSet(tuple(estimators), controllers,
                     (ConstraintSpec("limit", args.fmax),))

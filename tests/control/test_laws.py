@@ -199,6 +199,27 @@ def test_regular_wave_binding_stroke_limit(db, rss):
     assert np.max(np.abs(ts["position_m"].values[late])) >= xmax * 0.98
 
 
+def test_amplitude_scale_parameter(db):
+    from wectune.pipeline.cases import parse_controller
+
+    assert parse_controller("Reactive-Opt:amplitude_scale=0.70") == \
+        "reactive-opt:amplitude_scale=0.7"
+    assert parse_controller("passive-opt:amplitude_scale=1") == "passive-opt"
+    for bad in ("passive:amplitude_scale=0.7", "reactive-opt:amplitude_scale=0",
+                "reactive-opt:scale=0.7", "reactive-opt:amplitude_scale"):
+        with pytest.raises(ParameterError):
+            parse_controller(bad)
+    rng = np.random.default_rng(9)
+    w = rng.uniform(0.4, 1.6, 300)
+    amp = rng.uniform(1e4, 1.5e6, 300)
+    for law in ("reactive-opt", "passive-opt"):
+        a = pto_gains(f"{law}:amplitude_scale=0.7", w, db, amplitude_N=amp, fmax_N=4e5)
+        b = pto_gains(law, w, db, amplitude_N=0.7 * amp, fmax_N=4e5)
+        assert np.array_equal(a.damping_N_s_per_m, b.damping_N_s_per_m)
+        assert np.array_equal(a.stiffness_N_per_m, b.stiffness_N_per_m)
+        assert a.saturation == b.saturation == "total"
+
+
 def test_names_and_errors(db):
     from wectune.pipeline.cases import parse_controller
 

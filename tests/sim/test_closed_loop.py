@@ -37,7 +37,8 @@ def _same(a, b) -> bool:
 @pytest.mark.parametrize("controller,fmax", [("passive", 5e5), ("reactive", 5e5),
                                              ("reactive", None), ("passive-opt", 5e5),
                                              ("reactive-opt", 5e5), ("reactive-opt", 2e5),
-                                             ("reactive-total", 5e5), ("reactive-soft", 5e5)])
+                                             ("reactive-total", 5e5), ("reactive-soft", 5e5),
+                                             ("reactive-opt:amplitude_scale=0.7", 5e5)])
 def test_oracle_reproduces_the_open_loop_simulator_bit_for_bit(db, rss, fe_s2, method,
                                                                controller, fmax):
     est = make_estimator(method).estimate(fe_s2)

@@ -182,11 +182,12 @@ def comparison_fmax_N(controller: str, fmax_N: float | None) -> float | None:
     ParameterError
         An unknown controller or a limit that is not positive.
     """
-    if controller not in CONTROLLER_FORCE_FACTOR:
+    law = str(controller).partition(":")[0]  # a law's parameters do not change its limit
+    if law not in CONTROLLER_FORCE_FACTOR:
         raise ParameterError(f"controller {controller!r} is not one of "
                              f"{', '.join(CONTROLLER_FORCE_FACTOR)}")
     f = _positive_or_none("fmax_N", fmax_N)
-    return None if f is None else CONTROLLER_FORCE_FACTOR[controller] * f
+    return None if f is None else CONTROLLER_FORCE_FACTOR[law] * f
 
 
 def config_for_controller(controller: str, fmax_N: float | None,

@@ -11,7 +11,10 @@ from wectune.control.pto import (
     CONSTRAINED_CONTROLLERS,
     CONTROLLERS,
     SATURATION,
+    base_law,
+    canonical_controller,
     design_limits,
+    split_controller,
     PTOSchedule,
     constant_tuning_frequency,
     gains_at,
@@ -20,5 +23,6 @@ from wectune.control.pto import (
 )
 
 __all__ = ["ALL_CONTROLLERS", "AMPLITUDE_CONTROLLERS", "CONSTANT_TUNINGS",
-           "CONSTRAINED_CONTROLLERS", "CONTROLLERS", "SATURATION", "design_limits", "PTOSchedule", "constant_tuning_frequency",
+           "CONSTRAINED_CONTROLLERS", "CONTROLLERS", "SATURATION", "base_law", "canonical_controller", "design_limits",
+           "split_controller", "PTOSchedule", "constant_tuning_frequency",
            "gains_at", "pto_gains", "safe_omega"]

@@ -127,11 +127,66 @@ class PTOSchedule:
         return cls("custom", bp, sp, np.full(bp.shape, np.nan))
 
 
+#: Parameters a controller name may carry (``reactive-opt:amplitude_scale=0.7``): name ->
+#: the controllers that take it.
+CONTROLLER_PARAMETERS = {"amplitude_scale": AMPLITUDE_CONTROLLERS}
+
+
+def split_controller(controller: str) -> tuple[str, dict]:
+    """The law and the parameters of a controller name (``law`` or ``law:key=value,...``).
+
+    ``amplitude_scale`` (constraint-aware laws, default 1): the laws design for a wave of
+    ``amplitude_scale`` × the estimated amplitude (below 1: less conservative, the force clip
+    acting more often; above 1: more margin on the stroke).
+
+    Raises
+    ------
+    ParameterError
+        Unknown law or parameter, a parameter the law does not take, a bad value.
+    """
+    text = str(controller)
+    base, sep, rest = text.partition(":")
+    if base not in ALL_CONTROLLERS:
+        raise ParameterError(f"controller {base!r} is not one of {', '.join(ALL_CONTROLLERS)}")
+    params: dict = {}
+    if sep:
+        for item in rest.split(","):
+            key, eq, value = item.partition("=")
+            key = key.strip()
+            if not eq or key not in CONTROLLER_PARAMETERS:
+                raise ParameterError(f"controller {text!r}: {item!r} is not key=value with key "
+                                     f"one of {', '.join(CONTROLLER_PARAMETERS)}")
+            if base not in CONTROLLER_PARAMETERS[key]:
+                raise ParameterError(f"controller {text!r}: {base} takes no {key} (only "
+                                     f"{', '.join(CONTROLLER_PARAMETERS[key])} do)")
+            try:
+                v = float(value)
+            except ValueError:
+                v = math.nan
+            if not (math.isfinite(v) and v > 0):
+                raise ParameterError(f"controller {text!r}: {key} must be a positive number, "
+                                     f"got {value!r}")
+            params[key] = v
+    return base, params
+
+
+def canonical_controller(controller: str) -> str:
+    """The controller name as stored: the law, with its parameters that differ from the
+    defaults in a fixed order (``reactive-opt:amplitude_scale=0.7``)."""
+    base, params = split_controller(controller)
+    parts = [f"{k}={params[k]!r}" for k in CONTROLLER_PARAMETERS
+             if k in params and params[k] != 1.0]
+    return base + (":" + ",".join(parts) if parts else "")
+
+
 def _check_controller(controller: str) -> str:
-    if controller not in ALL_CONTROLLERS:
-        raise ParameterError(f"controller {controller!r} is not one of "
-                             f"{', '.join(ALL_CONTROLLERS)}")
+    split_controller(controller)
     return controller
+
+
+def base_law(controller: str) -> str:
+    """The law of a controller name without its parameters (``reactive-opt``)."""
+    return split_controller(controller)[0]
 
 
 @dataclass(frozen=True)
@@ -231,7 +286,7 @@ def gains_at(controller: str, omega_rad_s: np.ndarray, db) -> tuple[np.ndarray, 
     else:
         A = np.asarray(db.added_mass_kg(w), dtype=float)
         B = np.asarray(db.radiation_damping_N_s_per_m(w), dtype=float)
-    if BASE_LAW[_check_controller(controller)] == "passive":
+    if BASE_LAW[base_law(controller)] == "passive":
         reactance = w * (m + A) - S / w
         return np.hypot(B, reactance), np.zeros_like(w)
     return B.copy(), w * w * (m + A) - S
@@ -292,7 +347,9 @@ def pto_gains(controller: str, omega_hat_rad_s, db, *, amplitude_N=None,
     Parameters
     ----------
     controller : str
-        PTO law, one of :data:`ALL_CONTROLLERS` (see the module docstring for the formulas).
+        PTO law, one of :data:`ALL_CONTROLLERS` (see the module docstring for the formulas),
+        with its parameters for the constraint-aware laws (:func:`split_controller`:
+        ``reactive-opt:amplitude_scale=0.7``).
     omega_hat_rad_s : float or array_like
         Estimated wave frequency, rad/s. Out-of-grid values are clamped, non-finite values held
         from the last finite one; both are counted.
@@ -317,11 +374,11 @@ def pto_gains(controller: str, omega_hat_rad_s, db, *, amplitude_N=None,
     ParameterError
         Unknown controller; a constraint-aware law without an amplitude; bad limits.
     """
-    _check_controller(controller)
+    law, law_params = split_controller(controller)
     w, n_clamped, n_nonfinite = safe_omega(omega_hat_rad_s, db)
-    bp, sp = gains_at(controller, w, db)
+    bp, sp = gains_at(law, w, db)
     n_binding = 0
-    if controller in AMPLITUDE_CONTROLLERS:
+    if law in AMPLITUDE_CONTROLLERS:
         if amplitude_N is None:
             raise ParameterError(f"controller {controller!r} needs the estimated excitation "
                                  "amplitude (amplitude_N): the estimator gives none")
@@ -330,11 +387,11 @@ def pto_gains(controller: str, omega_hat_rad_s, db, *, amplitude_N=None,
         fmax, xmax = design_limits(db, fmax_N, xmax_m)
         shape = np.shape(w)
         wf = np.ascontiguousarray(w, dtype=float).reshape(-1)
-        amp = _amplitude(amplitude_N, shape)
+        amp = _amplitude(amplitude_N, shape) * law_params.get("amplitude_scale", 1.0)
         b, reactance = _impedance_parts(wf, db)
         binding = np.zeros(wf.size, dtype=np.int64)
         bp_out = np.empty(wf.size)
-        if controller == "reactive-opt":
+        if law == "reactive-opt":
             sp_out = np.empty(wf.size)
             _laws.reactive_optimum_many(wf, b, reactance,
                                         np.ascontiguousarray(sp, dtype=float).reshape(-1), amp,
@@ -346,7 +403,7 @@ def pto_gains(controller: str, omega_hat_rad_s, db, *, amplitude_N=None,
                                        fmax, xmax, bp_out, binding)
         bp = bp_out.reshape(shape)
         n_binding = int(np.count_nonzero(binding))
-    return PTOSchedule(controller, bp, sp, w, n_clamped, n_nonfinite, SATURATION[controller],
+    return PTOSchedule(controller, bp, sp, w, n_clamped, n_nonfinite, SATURATION[law],
                        n_binding)
 
 

@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Iterable
 
 from wectune.constants import DEFAULT_DT_S
-from wectune.control.pto import ALL_CONTROLLERS, CONTROLLERS
+from wectune.control.pto import ALL_CONTROLLERS, CONTROLLERS, canonical_controller
 from wectune.errors import ParameterError
 from wectune.estimators import ESTIMATOR_NAMES
 
@@ -240,12 +240,16 @@ def parse_estimator(text: str, params: dict | None = None, *, information: str =
 
 def parse_controller(text: str, *, where: str = "--controller") -> str:
     """A controller name (any case) as stored: one of :data:`ALL_CONTROLLERS` (the paper's
-    :data:`CONTROLLERS` and the constraint-aware laws)."""
-    key = str(text).strip().lower()
-    if key not in ALL_CONTROLLERS:
-        raise ParameterError(f"{where} must be one of {', '.join(ALL_CONTROLLERS)}, got "
-                             f"{text!r}")
-    return key
+    :data:`CONTROLLERS` and the constraint-aware laws), a constraint-aware law possibly with
+    parameters (``reactive-opt:amplitude_scale=0.7``, :func:`wectune.control.split_controller`)
+    in canonical form."""
+    key = str(text).strip().lower().replace(" ", "")
+    try:
+        return canonical_controller(key)
+    except ParameterError as exc:
+        raise ParameterError(f"{where} must be one of {', '.join(ALL_CONTROLLERS)} (the "
+                             f"constraint-aware ones optionally with :amplitude_scale=S), got "
+                             f"{text!r}: {exc}") from None
 
 
 def parse_limit(value: Any, *, where: str, what: str) -> float | None:

@@ -275,7 +275,7 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
     ``"estimator failed: ..."`` and NaN metrics for its cases; a diverged simulation keeps
     the simulator's status.
     """
-    from wectune.control import AMPLITUDE_CONTROLLERS, pto_gains
+    from wectune.control import AMPLITUDE_CONTROLLERS, base_law, pto_gains
     from wectune.sim import prepare_force, simulate, simulate_many
 
     db, rss = context.db, context.rss
@@ -309,9 +309,10 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
                 for k in cases.constraints:
                     metrics[(e.name, c, k.name)] = {"status": est.error}
                 continue
-            gains = None if c in AMPLITUDE_CONTROLLERS else pto_gains(c, est.series, db)
+            aware = base_law(c) in AMPLITUDE_CONTROLLERS
+            gains = None if aware else pto_gains(c, est.series, db)
             for k in cases.constraints:
-                if c in AMPLITUDE_CONTROLLERS:
+                if aware:
                     # the constraint-aware laws design for each constraint's limit
                     try:
                         gains = pto_gains(c, est.series, db, amplitude_N=est.amplitude,

@@ -158,7 +158,7 @@ def _tune(k, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass, stiffness, o
 
 @njit(cache=True)
 def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
-        ctrl, sat_mode, xmax_design, bind_out, grid, added_mass, damping, mass, stiffness, w_lo, w_hi,
+        ctrl, sat_mode, xmax_design, amp_scale, bind_out, grid, added_mass, damping, mass, stiffness, w_lo, w_hi,
         method, oracle, fe_ctrl, dt_ctrl,
         ekf_x, ekf_p, ekf_q, ekf_r, ekf_lo, ekf_hi, ekf_scale, ekf_tau, ekf_aux,
         fll_state, fll_kappa, fll_gamma, fll_gain, fll_tau, fll_scale, fll_lo, fll_hi,
@@ -168,7 +168,8 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
     """Integrate the closed loop from rest (see the module docstring).
 
     ``sat_mode`` is the saturation mode of the PTO force (``_kernel.SAT_*``), ``xmax_design``
-    the excursion limit of a constraint-aware law (m), ``bind_out[0]`` counts the updates at
+    the excursion limit of a constraint-aware law (m), ``amp_scale`` its amplitude scale (it
+    designs for amp_scale × the estimated amplitude), ``bind_out[0]`` counts the updates at
     which a limit changed its gains.
 
     Returns
@@ -247,8 +248,8 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
                 break
             n_clamped += _tune(k_done, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass,
                                stiffness, omega_out, bp_out, sp_out,
-                               _amplitude(method, o2, o3, hht_fst), fmax, xmax_design,
-                               bind_out)
+                               _amplitude(method, o2, o3, hht_fst) * amp_scale, fmax,
+                               xmax_design, bind_out)
             k_done += 1
         if j == N - 1:
             break
@@ -269,8 +270,8 @@ def run(phi, g0, g1, c_rad, fe, factor, delay, dt, fmax, x_limit, x_stroke,
                 break
             n_clamped += _tune(k_done, wk, w_lo, w_hi, ctrl, grid, added_mass, damping, mass,
                                stiffness, omega_out, bp_out, sp_out,
-                               _amplitude(method, o2, o3, hht_fst), fmax, xmax_design,
-                               bind_out)
+                               _amplitude(method, o2, o3, hht_fst) * amp_scale, fmax,
+                               xmax_design, bind_out)
             k_done += 1
         kg = (i - delay) // factor if i >= delay else 0
         if kg > n_ctrl - 1:

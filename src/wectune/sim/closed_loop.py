@@ -46,7 +46,7 @@ import numpy as np
 import xarray as xr
 
 from wectune.control.pto import (CONTROLLERS, SATURATION, SATURATION_CODES, _check_controller,
-                                 design_limits)
+                                 design_limits, split_controller)
 from wectune.errors import ParameterError
 from wectune.observer import ObserverConfig, build_observer, goodness_of_fit, measurement_noise
 from wectune.sim.discretise import _IdentityCache, discrete_system, state_space_for
@@ -399,13 +399,15 @@ def _run(fe, db, rss, estimator, controller, fmax_N, cfg, oracle, gain_delay_ste
     sp_out = np.zeros(n_ctrl)
     fe_hat = np.zeros(n_obs)
     ts = np.zeros((clk.N_TS, n_sim if timeseries else 0))
-    ctrl_code = clk.CTRL_CODES[controller]
+    law, law_params = split_controller(controller)
+    ctrl_code = clk.CTRL_CODES[law]
     _, xmax_design = design_limits(db, fmax_N, xmax_m)
     n_binding = np.zeros(1, dtype=np.int64)
     status, n_done, acc, state, k_done, n_clamped, est_failed = clk.run(
         sysd.phi, sysd.g0, sysd.g1, sysd.c_rad, fe_sim, factor, delay, dt, fmax,
         float(x_limit_m), x_stroke if math.isfinite(x_stroke) else math.inf, ctrl_code,
-        SATURATION_CODES[SATURATION[controller]], float(xmax_design), n_binding, tab.grid,
+        SATURATION_CODES[SATURATION[law]], float(xmax_design),
+        float(law_params.get("amplitude_scale", 1.0)), n_binding, tab.grid,
         tab.added_mass_kg, tab.damping_N_s_per_m, tab.mass_kg, tab.stiffness_N_per_m,
         tab.lo, tab.hi, code, oracle,
         np.ascontiguousarray(values), dt_in, *ekf, *fll, *hht, model.steps, noise,
