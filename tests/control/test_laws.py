@@ -233,3 +233,27 @@ def test_names_and_errors(db):
         pto_gains("passive-opt", [0.8, 0.9, 1.0], db, amplitude_N=[1e5, 2e5])
     with pytest.raises(ParameterError, match="not one of"):
         pto_gains("reactive-best", 0.8, db)
+
+
+def test_pipeline_runs_every_law_with_its_bound(db):
+    """run_record: every law, a tracking and a constant tuning, the bound at each law's
+    comparison limit (Fmax for the new laws, whose total force is limited to it)."""
+    from wectune.pipeline import CaseSet, ConstraintSpec, load_context, run_record
+    from wectune.pipeline.cases import BoundSpec, estimator_spec, parse_estimator
+    from wectune.waves import load_record
+
+    cases = CaseSet((estimator_spec("ekf"), parse_estimator("const:we")),
+                    ("reactive", "reactive-opt", "passive-opt:amplitude_scale=0.8",
+                     "reactive-total", "reactive-soft"),
+                    (ConstraintSpec("500kN", 5e5),), bound=BoundSpec())
+    ds = run_record(load_record("builtin:S2"), cases, load_context()).dataset
+    for c in cases.controllers:
+        for e in ("EKF", "const-omega_e"):
+            one = ds.sel(estimator=e, controller=c, constraint="500kN")
+            assert str(one["status"].item()) == "ok"
+            if c != "reactive":
+                assert float(one["max_force_N"]) <= 5e5 * (1 + 1e-9)
+    assert float(ds["bound_fmax_N"].sel(controller="reactive-opt").max()) == 5e5
+    assert float(ds["bound_fmax_N"].sel(controller="reactive").max()) == 1e6
+    frac = ds["fraction_of_bound"].sel(controller="reactive-opt", estimator="EKF")
+    assert 0.0 < float(frac.max()) <= 1.0
