@@ -12,7 +12,6 @@ paper. Per record: the offline HHT with each sift on a Hebrides record, and the 
 from __future__ import annotations
 
 import json
-import math
 import time
 from pathlib import Path
 

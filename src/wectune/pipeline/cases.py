@@ -38,7 +38,8 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Iterable
 
 from wectune.constants import DEFAULT_DT_S
-from wectune.control.pto import ALL_CONTROLLERS, CONTROLLERS, canonical_controller
+from wectune.control.pto import ALL_CONTROLLERS, canonical_controller
+from wectune.control.pto import CONTROLLERS  # noqa: F401  (the default set; study.config uses it)
 from wectune.errors import ParameterError
 from wectune.estimators import ESTIMATOR_NAMES
 
