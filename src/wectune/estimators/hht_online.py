@@ -54,6 +54,10 @@ from wectune.estimators._common import (as_chunk, as_signal, check_dt, check_opt
 _MIN_SAMPLES = 64
 
 
+#: Sifts the online HHT can run (the ensembles are too costly per update).
+ONLINE_SIFTS = ("plain", "mask")
+
+
 @dataclasses.dataclass(frozen=True)
 class HHTOnlineConfig:
     """Parameters of the online HHT (validated on construction).
@@ -82,6 +86,14 @@ class HHTOnlineConfig:
         Estimate before the first update, rad/s. Default 0.7.
     omega_min_rad_s, omega_max_rad_s : float, optional
         Clip band; default [0.1, 0.9 π/Ts].
+    sift : str
+        ``"plain"`` (default) or ``"mask"``: the window's EMD by the compiled masked sift
+        (mode-mixing mitigation, :func:`wectune.estimators._sift.mask_sift`, as the offline
+        HHT's ``sift="mask"``).
+    mask_amp : float
+        Mask amplitude over the window's standard deviation. Default 1.
+    mask_phases : int
+        Mask phases per IMF. Default 4.
     """
 
     window_s: float = 300.0
@@ -95,9 +107,15 @@ class HHTOnlineConfig:
     omega0_rad_s: float = 0.7
     omega_min_rad_s: float = 0.1
     omega_max_rad_s: float | None = None
+    sift: str = "plain"
+    mask_amp: float = 1.0
+    mask_phases: int = 4
 
     def __post_init__(self) -> None:
-        for name in ("window_s", "min_window_s", "omega0_rad_s", "omega_min_rad_s", "ar_fit_s"):
+        if self.sift not in ONLINE_SIFTS:
+            raise ParameterError(f"sift must be one of {list(ONLINE_SIFTS)}, got "
+                                 f"{self.sift!r} (the ensembles are offline only)")
+        for name in ("window_s", "mask_amp", "min_window_s", "omega0_rad_s", "omega_min_rad_s", "ar_fit_s"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
         for name in ("extension_s", "pad_s"):
             try:
@@ -110,7 +128,8 @@ class HHTOnlineConfig:
             object.__setattr__(self, name, v)
         object.__setattr__(self, "omega_max_rad_s",
                            check_optional_positive("omega_max_rad_s", self.omega_max_rad_s))
-        for name, lo in (("update_every", 1), ("ar_order", 1), ("max_imfs", 1)):
+        for name, lo in (("update_every", 1), ("ar_order", 1), ("max_imfs", 1),
+                         ("mask_phases", 1)):
             v = getattr(self, name)
             if v is None and name == "max_imfs":
                 continue
@@ -155,6 +174,8 @@ class HHTOnlineConfig:
                                  f"at dt_s = {dt_s}; at least {4 * self.ar_order + 2} are needed "
                                  f"for an AR({self.ar_order}) fit")
         ip[_k.IP_FIT] = fit_n
+        ip[_k.IP_SIFT] = ONLINE_SIFTS.index(self.sift)
+        ip[_k.IP_PHASES] = self.mask_phases
         return ip
 
 
@@ -183,10 +204,10 @@ class HHTOnlineEstimator:
         cfg = self.config
         self._lo, self._hi = cfg.band(self._dt)
         self._ip = cfg.integer_parameters(self._dt)
-        self._fp = np.array([self._dt, self._lo, self._hi, cfg.omega0_rad_s])
+        self._fp = np.array([self._dt, self._lo, self._hi, cfg.omega0_rad_s, cfg.mask_amp])
         self._hist = np.zeros(int(self._ip[_k.IP_WINDOW]))
         self._ist = np.zeros(_k.N_IST, dtype=np.int64)
-        self._fst = np.array([cfg.omega0_rad_s])
+        self._fst = np.array([cfg.omega0_rad_s, 0.0])
         n_max = int(self._ip[_k.IP_WINDOW] + 2 * self._ip[_k.IP_PAD])
         self._kh = np.zeros(n_max)
         self._elapsed = 0.0
@@ -199,14 +220,20 @@ class HHTOnlineEstimator:
 
     def update(self, chunk: Any) -> np.ndarray:
         """Process a chunk of samples; return ω̂ (rad/s) for each."""
+        return self.update_full(chunk)[0]
+
+    def update_full(self, chunk: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Process a chunk; return (ω̂ in rad/s, the dominant IMF's amplitude in the input's
+        units, 0 before the first update) for each sample, each held until the next update."""
         if self._dt is None:
             raise ParameterError("hht-online: call reset(dt_s) before update()")
         y = as_chunk(chunk, self.method)
         out = np.empty_like(y)
+        amp = np.empty_like(y)
         start = time.perf_counter()
-        _k.run(y, self._hist, self._ip, self._fp, self._ist, self._fst, self._kh, out)
+        _k.run(y, self._hist, self._ip, self._fp, self._ist, self._fst, self._kh, out, amp)
         self._elapsed += time.perf_counter() - start
-        return out
+        return out, amp
 
     @property
     def n_clamped(self) -> int:
@@ -224,12 +251,13 @@ class HHTOnlineEstimator:
         """ω̂(t) of a whole record, each sample from the window that ends there."""
         y, time_s, dt = as_signal(signal, dt_s, method=self.method, min_samples=_MIN_SAMPLES)
         self.reset(dt, y[0])
-        omega = self.update(y)
+        omega, amp = self.update_full(y)
         c = self.counters()
         cfg = self.config
+        units = signal.attrs.get("units", "") if isinstance(signal, xr.DataArray) else ""
         return make_dataset(
             time_s, omega, method=self.method, config=cfg, n_clamped=c["n_clamped"],
-            causal=True,
+            causal=True, amplitude=amp, amplitude_units=units,
             extra_attrs={**c, "omega_min_rad_s": self._lo, "omega_max_rad_s": self._hi,
                          "algorithmic_delay_s": 0.0,
                          "hold_s": (cfg.update_every - 1) * dt,
