@@ -74,7 +74,10 @@ def case_payload(ds, spec) -> dict:
 def _simulate(
     record: str = typer.Argument(..., help=RECORD_HELP),
     estimator: str = typer.Option(..., "--estimator", "--method", help=ESTIMATOR_HELP),
-    controller: str = typer.Option(..., "--controller", help="passive or reactive (any case)."),
+    controller: str = typer.Option(..., "--controller", help="PTO law: passive, reactive (the paper's), passive-opt, reactive-opt (power-optimal "
+         "within the force and stroke limits; :amplitude_scale=S designs for S x the "
+         "estimated amplitude), reactive-total, reactive-soft (the paper's gains, total force "
+         "clipped or tanh-limited); any case."),
     param: Optional[List[str]] = typer.Option(None, "--param", help=PARAM_HELP),
     fmax: str = typer.Option("5e5", "--fmax",
                              help="PTO force limit, N (each term for reactive), or 'none'."),

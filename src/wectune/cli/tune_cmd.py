@@ -120,8 +120,10 @@ def register(app: typer.Typer) -> None:
             None, "--max-p2a", help="Largest mean peak-to-average power ratio (PTO rating) "
                                     "of a feasible candidate."),
         controllers: Optional[list[str]] = typer.Option(
-            None, "--controller", help="PTO law to tune for (repeatable; default: every "
-                                       "controller)."),
+            None, "--controller", help="PTO law to tune for (repeatable; default: passive, "
+                                       "reactive, passive-opt, reactive-opt, reactive-opt with "
+                                       "amplitude_scale 0.85 and 0.7, reactive-total, "
+                                       "reactive-soft)."),
         workers: int = typer.Option(2, "--workers", help="Local worker processes (without "
                                                          "--scheduler)."),
         scheduler: Optional[str] = typer.Option(
@@ -139,10 +141,11 @@ def register(app: typer.Typer) -> None:
         import tempfile
 
         from wectune.io import write_text_atomic
-        from wectune.pipeline.cases import CONTROLLERS, parse_controller
+        from wectune.pipeline.cases import parse_controller
         from wectune.pipeline.executors import DaskExecutor
         from wectune.tuning import (TuneSpec, default_candidates, load_grid, result_json,
                                     run_tuning, split_records)
+        from wectune.tuning.campaign import DEFAULT_CONTROLLERS
 
         if workers < 1:
             fail(f"--workers must be at least 1, got {workers}")
@@ -151,7 +154,7 @@ def register(app: typer.Typer) -> None:
         check_output_file("--out", out)
         check_output_folder("--store", store)
         names = tuple(dict.fromkeys(parse_controller(c) for c in controllers)) \
-            if controllers else tuple(CONTROLLERS)
+            if controllers else DEFAULT_CONTROLLERS
         spec = TuneSpec(fmax_N=fmax, xmax_m=xmax, objective=objective.strip().lower(),
                         controllers=names, max_p2a=max_p2a)
         candidates = load_grid(grid) if grid is not None else default_candidates()

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from wectune.errors import ConfigError, ParameterError
+from wectune.control import ALL_CONTROLLERS
 from wectune.pipeline.cases import (CONTROLLERS, BoundSpec, CaseError, CaseSet,
                                     ConstraintSpec, EstimatorSpec, estimator_spec,
                                     parse_controller)
@@ -356,7 +357,9 @@ def _parse_control(table: dict, origin: str) -> tuple[str, ...]:
         try:
             names.append(parse_controller(name, where=f"controllers[{i}]"))
         except ParameterError:
-            raise c.error(f"controllers[{i}]", f"must be one of {', '.join(CONTROLLERS)}, "
+            raise c.error(f"controllers[{i}]", f"must be one of {', '.join(ALL_CONTROLLERS)} "
+                                               "(the constraint-aware ones optionally with "
+                                               ":amplitude_scale=S), "
                                                f"got {name!r}") from None
     _unique(names, "control.controllers", None, origin)
     return tuple(names)

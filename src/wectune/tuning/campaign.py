@@ -62,6 +62,12 @@ METHOD_LABELS = {method: name for name, method in PAPER_METHODS.items()}
 def method_label(method: str) -> str:
     """The label of a method (``fll`` -> ``FLL``, ``hht-online`` -> ``HHT-online``)."""
     return METHOD_LABELS.get(method, method)
+#: Controllers a campaign tunes for by default: the paper's laws, the constraint-aware ones
+#: (:mod:`wectune.control`), and the reactive optimum designed for a smaller amplitude than
+#: estimated (more power for more stroke: feasibility on the training records decides).
+DEFAULT_CONTROLLERS = ("passive", "reactive", "passive-opt", "reactive-opt",
+                       "reactive-opt:amplitude_scale=0.85", "reactive-opt:amplitude_scale=0.7",
+                       "reactive-total", "reactive-soft")
 #: Bound sets of the held-out evaluation: the force limit alone, and force and stroke.
 BOUND_SETS = ("force", "force+stroke")
 
@@ -74,7 +80,7 @@ class TuneSpec:
     ----------
     fmax_N : float
         Force limit of every run, N (passive: of the force; reactive: of each term, as in
-        the paper; other laws as they define it).
+        the paper; the constraint-aware laws: of the total force).
     xmax_m : float or None
         Excursion a feasible candidate keeps within on every training record, m; None: the
         body's draught.
@@ -90,7 +96,7 @@ class TuneSpec:
     fmax_N: float = 5e5
     xmax_m: float | None = None
     objective: str = "cwr"
-    controllers: tuple[str, ...] = ("passive", "reactive")
+    controllers: tuple[str, ...] = DEFAULT_CONTROLLERS
     max_p2a: float | None = None
 
     def __post_init__(self) -> None:
