@@ -13,6 +13,8 @@ from wectune.tuning import (Candidate, TuneSpec, candidates_from_grid, run_tunin
                             score_candidate, select_best, split_records)
 
 CONTROLLERS = ("passive", "reactive")
+#: The campaign of the integration tests: the paper's laws and one constraint-aware law.
+SPEC = TuneSpec(fmax_N=5e5, controllers=("passive", "reactive", "reactive-opt"))
 
 
 def _group(cwr, excursion, p2a, status=None, record_status=None):
@@ -92,7 +94,7 @@ def campaign(tmp_path_factory, hebrides_dir):
     candidates = candidates_from_grid({"fll": {"gamma": [0.08, 0.16]},
                                        "constant": {"value_rad_s": [0.6, 0.8]}})
     store = tmp_path_factory.mktemp("tune") / "tune.zarr"
-    result = run_tuning(default_config(), split, candidates, TuneSpec(fmax_N=5e5), store,
+    result = run_tuning(default_config(), split, candidates, SPEC, store,
                         executor=LocalExecutor(2))
     return result, split, candidates, store
 
@@ -135,8 +137,10 @@ def test_held_out_ratio_is_formed_from_the_held_out_rows(campaign):
         best["energy_absorbed_J_mean"] / ref["energy_absorbed_J_mean"], rel=1e-12)
     for row in result["held_out"]:
         assert row["n_records"] == 2
-        # every run is compared with the optimum at its limits, which bounds it
-        assert row["fraction_of_bound_force_mean"] <= 1 + 1e-3
+        # the paper's laws are compared with the optimum at their limits, which bounds them
+        # (a strongly clipped constraint-aware force can exceed the band-limited optimum)
+        if row["controller"] in CONTROLLERS:
+            assert row["fraction_of_bound_force_max"] <= 1 + 1e-3
         assert row["causal"] == (row["method"] != "hht")
     # the stroke is a feasibility condition of the choice: the chosen one keeps it in
     # training, and the held-out excursion of every run is reported
@@ -170,7 +174,7 @@ def test_resumed_campaign_gives_the_same_result(campaign):
     from wectune.study.config import default_config
 
     result, split, candidates, store = campaign
-    again = run_tuning(default_config(), split, candidates, TuneSpec(fmax_N=5e5), store,
+    again = run_tuning(default_config(), split, candidates, SPEC, store,
                        executor=LocalExecutor(1))
 
     def strip(r):

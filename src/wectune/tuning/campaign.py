@@ -265,8 +265,13 @@ def evaluate_held_out(ds, name: str, controller: str) -> dict:
                 estimator=name, controller=controller, bound_set=bset)
             if "constraint" in frac.dims:
                 frac = frac.isel(constraint=0)
-            key = "fraction_of_bound_" + str(bset).replace("+", "_") + "_mean"
-            out[key] = _mean(np.asarray(frac.values, dtype=float)[ran])
+            key = "fraction_of_bound_" + str(bset).replace("+", "_")
+            values = np.asarray(frac.values, dtype=float)[ran]
+            out[key + "_mean"] = _mean(values)
+            finite = values[np.isfinite(values)]
+            # above 1: the run beat the optimum over forces band-limited to the database
+            # grid (a clipped force has harmonics above it), see wectune.bound
+            out[key + "_max"] = float(finite.max()) if finite.size else math.nan
     return out
 
 
