@@ -47,22 +47,24 @@ def hebrides(hebrides_dir):
     return rows
 
 
-def test_hebrides_hs_within_2_percent_of_4_std(hebrides):
+def test_hebrides_variance_option_gives_4_std(hebrides):
+    """With ``preserve_variance`` (an option) m0 over the full band is the record's variance,
+    so Hs is 4σ to round-off."""
+    from wectune.waves import WelchSettings
+
+    scaled = WelchSettings(preserve_variance=True)
     for r in hebrides:
-        assert r["hs"] == pytest.approx(r["std4"], rel=0.02), r["rec"].source
+        hs = sea_state_statistics(r["rec"], settings=scaled)["Hs_m"]
+        assert hs == pytest.approx(r["std4"], rel=1e-9), r["rec"].source
         assert 2.5 < r["hs"] < 4.0
 
 
-def test_hebrides_plain_welch_m0_is_close_to_the_variance(hebrides):
-    """The default spectrum is scaled so that m0 is the record's variance (which makes the
-    test above hold by construction). The plain Welch level, without that scaling, differs
-    by the Hann taper's under-weighting of the record's two end half-segments: measured
-    −4.2 … +4.5 % in Hs on these records; asserted within 6 %, and unbiased on average."""
-    from wectune.waves import WelchSettings, sea_state_statistics
-
-    plain = WelchSettings(preserve_variance=False)
-    ratios = np.array([sea_state_statistics(r["rec"], settings=plain)["Hs_m"] / r["std4"]
-                       for r in hebrides])
+def test_hebrides_default_m0_is_close_to_the_variance(hebrides):
+    """The default (IEC) Hm0 is 4√m0 of the plain Welch spectrum. It differs from 4σ by the
+    Hann taper's weighting of the samples (the cover layout puts every sample in a segment,
+    but those near the ends in fewer): asserted within 6 % on each record and unbiased on
+    average (mean within 1 %)."""
+    ratios = np.array([r["hs"] / r["std4"] for r in hebrides])
     assert np.all(np.abs(ratios - 1) < 0.06)
     assert abs(ratios.mean() - 1) < 0.01
 
