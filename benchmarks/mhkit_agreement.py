@@ -1,6 +1,8 @@
 """Agreement of wectune's sea-state statistics with MHKiT's on the real records.
 
-    python benchmarks/mhkit_agreement.py [FOLDER]   (default ../shared/data/real-waves)
+    python benchmarks/mhkit_agreement.py [FOLDER ...]
+
+(default: the Hebrides, CDIP 067 and Spotter folders of ../shared/data/real-waves)
 
 For every usable 30-minute block that ``wectune records`` lists in the folder (and its
 sub-folders), the same quality-controlled elevation array goes to both libraries:
@@ -58,11 +60,11 @@ def _summary(ratios: np.ndarray) -> dict:
             "n_over_1pct": int(np.sum(d > 0.01)), "mean_ratio": float(np.mean(ratios))}
 
 
-def main(folder: str) -> dict:
+def main(folders: list[str]) -> dict:
     from wectune.waves import WelchSettings, load_record, sea_state_statistics
     from wectune.waves.readers import list_records
 
-    rows = [r for r in list_records(folder) if r["usable"]
+    rows = [r for folder in folders for r in list_records(folder) if r["usable"]
             and abs(r["duration_s"] - 1800.0) <= 2.0 / r["fs_hz"] + 1e-9]
     keys = ("Hm0_m", "Te_s", "Tp_s", "Tm01_s", "J_W_per_m")
     ours, ours_scipy, theirs, theirs_g0 = [], [], [], []
@@ -96,12 +98,18 @@ def main(folder: str) -> dict:
                                                    for i, k in enumerate(keys)},
            "wectune_default_vs_mhkit_default_g": {
                "J_W_per_m": _summary(ours[:, 4] / theirs_g0[:, 4])},
+           "by_folder_default_vs_mhkit": {
+               folder: {k: _summary(ours[sel, i] / theirs[sel, i])
+                        for i, k in enumerate(keys) if k in ("Hm0_m", "J_W_per_m")}
+               for folder in sorted({Path(r["file"]).parent.name for r in rows})
+               for sel in [np.array([Path(r["file"]).parent.name == folder for r in rows])]},
            "worst_Hm0": sorted(per_record, key=lambda p: -abs(p["Hm0_rel"]))[:3]}
     return out
 
 
 if __name__ == "__main__":
-    folder = sys.argv[1] if len(sys.argv) > 1 else str(ROOT.parent / "shared" / "data"
-                                                      / "real-waves")
-    json.dump(main(folder), sys.stdout, indent=2)
+    shared = ROOT.parent / "shared" / "data" / "real-waves"
+    folders = sys.argv[1:] or [str(shared / d) for d in (
+        "hebtools-datawell-hebrides-2005", "cdip-067-san-nicolas", "sofar-spotter-pnnl")]
+    json.dump(main(folders), sys.stdout, indent=2)
     sys.stdout.write("\n")

@@ -7,7 +7,7 @@ import pytest
 
 from wectune.errors import DataError
 from wectune.waves import load_record, sea_state_statistics, welch_spectrum
-from wectune.waves.qc import DEFAULT_QC, detect_spikes
+from wectune.waves.qc import DEFAULT_QC, detect_spikes, runs
 from wectune.waves.readers import list_records, read_series
 
 
@@ -110,12 +110,21 @@ CDIP_2020 = "cdip-067-san-nicolas/067.20201225_1200.20201225_1600.nc"
 
 
 def test_cdip_gaps_found_and_long_gap_refused(real_waves_dir):
+    """Blocks are laid on the contiguous data: the 30-min transmission gap (2304 fill values)
+    is a row of its own, not two spoilt blocks; the blocks after it start right after it."""
     path = real_waves_dir / CDIP_2020
-    rows = [r for r in list_records(path) if r["block"] is not None]
-    assert [r["usable"] for r in rows] == [True] * 4 + [False, False] + [True] * 2
-    assert "gap of 2134 invalid samples" in rows[4]["reason"]
-    with pytest.raises(DataError, match=r"block=4.*refused.*fill_value"):
-        load_record(f"{path}#block=4")
+    rows = list_records(path)
+    blocks = [r for r in rows if r["block"] is not None]
+    assert [r["usable"] for r in blocks] == [True] * 7
+    (gap,) = [r for r in rows if "invalid" in r["reason"]]
+    assert gap["spec"] == "" and "2304 invalid sample(s) (fill_value" in gap["reason"]
+    assert "longest run 1800.0 s" in gap["reason"]
+    raw = read_series(path)
+    fill = raw.bad["fill_value"]
+    (a, b), = [(x, y) for x, y in runs(fill) if y - x > 4]
+    after = [r for r in blocks if np.datetime64(r["start_time"]) > np.datetime64(gap["start_time"])]
+    assert after[0]["start_time"] == str(raw.start_time + np.timedelta64(
+        int(round(b / raw.fs_hz * 1e6)), "us"))
     with pytest.raises(DataError, match="wectune records"):
         load_record(str(path))  # the whole file has a 30-min gap
     rec = load_record(f"{path}#block=0")
@@ -145,10 +154,10 @@ def test_gullfaks_spikes_and_nan_gap(real_waves_dir):
     documented = [1199.6, 3599.6, 5999.6, 9599.2, 9599.6, 14399.6, 15599.6]
     np.testing.assert_allclose(found / raw.fs_hz, documented, atol=1e-6)
     rows = list_records(path)
-    nan_block = [r for r in rows if r["block"] == 6][0]  # 10800-12600 s holds the NaN gap
-    assert not nan_block["usable"]
-    assert "3000 invalid samples" in nan_block["reason"] or "non_finite" in nan_block["reason"]
-    assert "1200.0 s" in nan_block["reason"]
+    (nan_rows,) = [r for r in rows if "invalid" in r["reason"]]  # the NaN gap, in no block
+    assert nan_rows["spec"] == "" and "3000 invalid sample(s) (non_finite" in nan_rows["reason"]
+    assert "1200.0 s" in nan_rows["reason"]
+    assert all(r["usable"] for r in rows if r["spec"])
     rec = load_record(f"{path}#block=0")
     spk = rec.quality.of_kind("spike")
     assert [e.start_s for e in spk] == pytest.approx([1199.6])

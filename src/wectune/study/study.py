@@ -72,13 +72,12 @@ def _expand_path(path: str, pattern: str, block_length_s: float) -> list[str]:
     raise ConfigError(f"records: {path} does not exist")
 
 
-_NOT_RECORDS = {".his", ".hiw", ".md", ".txt.md", ".json", ".toml", ".png", ".html", ".pdf",
-                ".py", ".sha256", ".zip"}
-
-
 def _looks_like_record(path: Path) -> bool:
-    """Skip the summary and documentation files that sit beside buoy records."""
-    return path.suffix.lower() not in _NOT_RECORDS and path.name.lower() != "readme"
+    """The waves stage's one rule of which files are records (:func:`wectune.waves.readers.
+    is_record_file`): the summary and documentation files beside buoy records are not."""
+    from wectune.waves.readers import is_record_file
+
+    return is_record_file(path)
 
 
 def _file_blocks(path: Path, block_length_s: float) -> list[str]:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import gzip
+import os
 import zlib
 import re
 from pathlib import Path
@@ -45,6 +46,8 @@ class RawSeries:
     """A series as read, on its nominal grid, before quality control.
 
     ``bad`` maps a kind (``flagged``, ``fill_value``, ``missing_samples`` ...) to a boolean mask.
+    ``n_read`` is the number of samples the file holds, ``n_refused`` those refused while
+    reading (logged), so that ``n_read − n_refused`` slots of the grid hold a file sample.
     """
 
     z_m: np.ndarray
@@ -54,10 +57,22 @@ class RawSeries:
     station: str
     bad: dict[str, np.ndarray]
     log: QualityLog
+    n_read: int = -1
+    n_refused: int = 0
+
+    def __post_init__(self) -> None:
+        if self.n_read < 0:
+            self.n_read = self.n
 
     @property
     def n(self) -> int:
         return int(self.z_m.size)
+
+    @property
+    def from_file(self) -> np.ndarray:
+        """Mask of the grid slots that hold a sample of the file (not an empty slot)."""
+        missing = self.bad.get("missing_samples")
+        return np.ones(self.n, dtype=bool) if missing is None else ~missing
 
 
 # ----------------------------------------------------------------------------- text parsing
@@ -173,36 +188,97 @@ def _is_numeric(cell: str) -> bool:
 
 
 # ----------------------------------------------------------------------------- time grid
-def _grid_from_times(t_s: np.ndarray, z: np.ndarray, fs_hz: float, path: Path, log: QualityLog
-                     ) -> tuple[np.ndarray, np.ndarray]:
-    """Place time-stamped samples on the nominal grid; return (z on grid, missing mask)."""
+def grid_slots(t_s: np.ndarray, fs_hz: float, path: Path, log: QualityLog
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Slots of time-stamped samples on the nominal grid ``t0 + i/fs``, without collisions.
+
+    Rule: each sample goes to its nearest slot, ties (a stamp exactly half-way) to the later
+    one; a sample whose nearest slot an earlier sample already holds goes to the next free
+    slot (``slot_k = max(nearest_k, slot_{k−1} + 1)``). A clock that sits half a step off the
+    grid after a gap thus keeps every sample, each at most one step from its stamp. A sample
+    pushed more than one step past its stamp (stamps running faster than the rate) is refused
+    and logged (kind ``time_collision``); the largest distance between a stamp and its slot
+    is logged as jitter (kind ``irregular_time``) when over 1 % of a step.
+
+    Returns
+    -------
+    slots : numpy.ndarray
+        int64 slot of each kept sample, strictly increasing, ``slots[0] == 0``.
+    kept : numpy.ndarray
+        bool mask over the input samples (False: refused).
+
+    Raises
+    ------
+    DataError
+        Non-finite stamps, stamps not strictly increasing, or a span far longer than the
+        samples could fill.
+    """
+    t_s = np.asarray(t_s, dtype=np.float64)
+    if t_s.size == 0:
+        raise DataError(f"{path}: no time stamps")
     if not np.all(np.isfinite(t_s)):
         bad = int(np.flatnonzero(~np.isfinite(t_s))[0])
         raise DataError(f"{path}: time stamp of sample {bad} is not finite")
     dt = 1.0 / fs_hz
-    rel = (t_s - t_s[0]) / dt
-    idx = np.round(rel).astype(np.int64)
-    steps = np.diff(idx)
+    steps = np.diff(t_s)
     if np.any(steps <= 0):
         k = int(np.flatnonzero(steps <= 0)[0])
-        raise DataError(f"{path}: time stamps not increasing on the {dt:g}-s grid at sample "
-                        f"{k + 1} (t = {t_s[k]:.3f} s then {t_s[k + 1]:.3f} s): duplicated "
-                        "or out-of-order samples")
-    jitter = (rel - idx) * dt
-    irregular = np.abs(jitter) > 0.01 * dt
+        raise DataError(f"{path}: time stamps not increasing at sample {k + 1} "
+                        f"(t = {t_s[k]:.3f} s then {t_s[k + 1]:.3f} s): duplicated or "
+                        "out-of-order samples")
+    rel = (t_s - t_s[0]) / dt
+    if rel[-1] + 1 > 50 * t_s.size + 1000:
+        raise DataError(f"{path}: time stamps span {rel[-1] * dt:.0f} s for {t_s.size} "
+                        "samples: wrong time column or sampling rate?")
+    # ties (within round-off of half a step) go to the later slot
+    nearest = np.floor(rel + (0.5 + 1e-9)).astype(np.int64)
+
+    def place(near: np.ndarray) -> np.ndarray:
+        k = np.arange(near.size, dtype=np.int64)
+        return k + np.maximum.accumulate(near - k)
+
+    slots = place(nearest)
+    kept = (slots - rel) <= 1.0 + 1e-9
+    if not kept.all():
+        n_refused = int((~kept).sum())
+        first = int(np.flatnonzero(~kept)[0])
+        log.add("time_collision", float(rel[first] * dt), float(rel[~kept][-1] * dt),
+                n_refused, "refused",
+                f"{n_refused} sample(s) whose stamps run faster than {fs_hz:g} Hz: no free "
+                f"grid slot within one step of the stamp (first at t = {t_s[first]:.3f} s)")
+        # slot_k = max over j <= k of (nearest_j + k - j): leaving samples out lowers k - j,
+        # so no kept sample moves later and one pass suffices
+        slots = place(nearest[kept])
+    offset = (slots - rel[kept]) * dt
+    moved = int(np.sum(slots != nearest[kept]))
+    irregular = np.abs(offset) > 0.01 * dt
     if np.any(irregular):
-        log.add("irregular_time", float(idx[irregular][0] * dt), float(idx[irregular][-1] * dt),
-                int(irregular.sum()), "snapped to the nominal grid",
-                f"time stamps off the {dt:g}-s grid by up to {np.max(np.abs(jitter)):.3g} s "
-                f"(> 1 % of a step)")
-    if idx[-1] + 1 > 50 * z.size + 1000:
-        raise DataError(f"{path}: time stamps span {idx[-1] * dt:.0f} s for {z.size} samples: "
-                        "wrong time column or sampling rate?")
-    out = np.full(int(idx[-1]) + 1, np.nan)
-    out[idx] = z
+        where = slots[irregular]
+        log.add("irregular_time", float(where[0] * dt), float(where[-1] * dt),
+                int(irregular.sum()), "placed on the nominal grid",
+                f"time stamps off the {dt:g}-s grid by up to {np.max(np.abs(offset)):.3g} s "
+                f"(> 1 % of a step); {moved} sample(s) whose nearest slot was taken moved to "
+                "the next one")
+    return slots, kept
+
+
+def _grid_from_times(t_s: np.ndarray, z: np.ndarray, fs_hz: float, path: Path, log: QualityLog
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Place time-stamped samples on the nominal grid (:func:`grid_slots`).
+
+    Returns
+    -------
+    z_grid, missing : numpy.ndarray
+        Elevation on the grid (NaN in empty slots) and the mask of empty slots.
+    slots, kept : numpy.ndarray
+        As :func:`grid_slots`.
+    """
+    slots, kept = grid_slots(t_s, fs_hz, path, log)
+    out = np.full(int(slots[-1]) + 1, np.nan)
+    out[slots] = z[kept]
     missing = np.ones(out.size, dtype=bool)
-    missing[idx] = False  # logged run by run by quality control, as kind "missing_samples"
-    return out, missing
+    missing[slots] = False  # logged run by run by quality control, as kind "missing_samples"
+    return out, missing, slots, kept
 
 
 # ----------------------------------------------------------------------------- readers
@@ -328,7 +404,7 @@ def read_cdip_netcdf(path: Path) -> RawSeries:
 
 
 def read_spotter_csv(path: Path, text: str) -> RawSeries:
-    """Sofar Spotter displacement CSV (outz in mm, GPS epoch time)."""
+    """Sofar Spotter displacement CSV (outz in mm, GPS epoch time, an optional flag column)."""
     rows = _lines(text, path)
     header = [c.strip() for c in rows[0][1].split(",")]
     try:
@@ -340,41 +416,72 @@ def read_spotter_csv(path: Path, text: str) -> RawSeries:
     data = rows[1:]
     if not data:
         raise DataError(f"{path}: header only, no data lines")
-    n_cols = len(_split(data[0][1], ","))
-    values = np.empty((len(data), 2))
-    flags: list[str] = []
-    for r, (lineno, line) in enumerate(data):
-        cells = _split(line, ",")
-        if len(cells) not in (n_num, n_num + 1) or len(cells) < max(iz, it) + 1:
-            raise DataError(f"{path}: line {lineno} has {len(cells)} column(s), expected "
-                            f"{n_cols} (truncated or malformed line)")
-        values[r, 0] = _to_float(cells[it], path, lineno, it)
-        values[r, 1] = _to_float(cells[iz], path, lineno, iz)
-        flags.append(cells[n_num] if len(cells) > n_num else "")
+    values, flags = _spotter_cells(data, path, n_num, it, iz)
     log = QualityLog()
     t = values[:, 0]
     steps = np.diff(t)
     pos = steps[steps > 0]
     if pos.size == 0:
         raise DataError(f"{path}: time stamps do not advance")
-    fs = 1.0 / float(np.median(pos))
-    fs = round(fs * 100.0) / 100.0  # Spotter rates are 2.5 Hz; drop clock noise
+    fs = round(100.0 / float(np.median(pos))) / 100.0  # Spotter rates are 2.5 Hz: drop clock noise
+    if not (np.isfinite(fs) and fs > 0):
+        raise DataError(f"{path}: median time step {float(np.median(pos)):.6g} s gives no "
+                        "sampling rate (Spotter logs are at 2.5 Hz)")
     unit = header[iz].lower()
     factor = 0.001 if "mm" in unit else _unit_factor_from_text(unit, path) or 0.001
     log.add("units", 0.0, float("nan"), len(data), "converted", f"{header[iz]} to m, fs {fs} Hz "
             "from the median time step")
-    z, missing = _grid_from_times(t, values[:, 1] * factor, fs, path, log)
-    flag_arr = np.array(flags)
-    idx = np.round((t - t[0]) * fs).astype(np.int64)
+    z, missing, slots, kept = _grid_from_times(t, values[:, 1] * factor, fs, path, log)
     init = np.zeros(z.size, dtype=bool)
-    init[idx[flag_arr == "I"]] = True
-    for other in sorted(set(flags) - {"", "I"}):
-        k = int(np.sum(flag_arr == other))
+    init[slots[flags[kept] == "I"]] = True
+    for other in sorted(set(np.unique(flags).tolist()) - {"", "I"}):
+        k = int(np.sum(flags == other))
         log.add("flag", float("nan"), float("nan"), k, "kept",
                 f"flag {other!r} on {k} sample(s) (meaning undocumented)")
-    start = np.datetime64(int(round(t[0] * 1e6)), "us")
+    start = _epoch_start(t[0], path)
     return RawSeries(z, fs, start, str(path), "", {"missing_samples": missing, "flagged": init},
-                     log)
+                     log, n_read=len(data), n_refused=int((~kept).sum()))
+
+
+def _epoch_start(t0_s: float, path: Path) -> np.datetime64:
+    """UTC time of a GPS/Unix epoch stamp, s; a stamp outside 1970–2200 is a DataError."""
+    if not (0.0 <= t0_s < 7.3e9):
+        raise DataError(f"{path}: first time stamp {t0_s:.6g} s is not an epoch time between "
+                        "1970 and 2200")
+    return np.datetime64(int(round(t0_s * 1e6)), "us")
+
+
+def _spotter_cells(data: list[tuple[int, str]], path: Path, n_num: int, it: int, iz: int
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Time and outz columns (floats) and the flag column (text, '' when absent).
+
+    One pass with numpy when every line has the same number of cells (the Spotter's own
+    files); otherwise line by line, naming the first line at fault.
+    """
+    counts = {line.count(",") + 1 for _, line in data}
+    if len(counts) == 1 and counts <= {n_num, n_num + 1}:
+        width = counts.pop()
+        cells = np.array(",".join(line for _, line in data).split(","), dtype=object)
+        cells = cells.reshape(len(data), width)
+        try:
+            values = np.stack([cells[:, it].astype(float), cells[:, iz].astype(float)], axis=1)
+        except ValueError:
+            values = None
+        if values is not None:
+            flags = (np.char.strip(cells[:, n_num].astype(str)) if width > n_num
+                     else np.full(len(data), "", dtype="<U1"))
+            return values, flags
+    values = np.empty((len(data), 2))
+    flags: list[str] = []
+    for r, (lineno, line) in enumerate(data):
+        cells = _split(line, ",")
+        if len(cells) not in (n_num, n_num + 1):
+            raise DataError(f"{path}: line {lineno} has {len(cells)} column(s), expected "
+                            f"{n_num} or {n_num + 1} (truncated or malformed line)")
+        values[r, 0] = _to_float(cells[it], path, lineno, it)
+        values[r, 1] = _to_float(cells[iz], path, lineno, iz)
+        flags.append(cells[n_num] if len(cells) > n_num else "")
+    return values, np.array(flags, dtype=str)
 
 
 def _unit_factor_from_text(text: str, path: Path) -> float | None:
@@ -448,8 +555,9 @@ def read_text_table(path: Path, text: str, fs: float | None = None, units: str |
         fs_est = float(f"{1.0 / float(np.median(pos)):.9g}")  # drop round-off of the stamps
         if not np.isfinite(fs_est) or fs_est <= 0:
             raise DataError(f"{path}: cannot derive a sampling rate from the time column")
-        z, missing = _grid_from_times(t, z, fs_est, path, log)
+        z, missing, _, kept = _grid_from_times(t, z, fs_est, path, log)
         fs_used = fs_est
+        n_refused = int((~kept).sum())
         bad = {"missing_samples": missing}
         t_offset = float(t[0])
         if t_offset != 0.0:
@@ -463,9 +571,11 @@ def read_text_table(path: Path, text: str, fs: float | None = None, units: str |
         if not (np.isfinite(fs_used) and fs_used > 0):
             raise ConfigError(f"{path}: fs={fs} must be > 0 Hz")
         bad = {}
+        n_refused = 0
         log.add("time_reference", 0.0, z.size / fs_used, z.size, "assumed",
                 f"no time column used: uniform sampling at {fs_used:g} Hz as given")
-    return RawSeries(z, fs_used, None, str(path), "", bad, log)
+    return RawSeries(z, fs_used, None, str(path), "", bad, log, n_read=values.shape[0],
+                     n_refused=n_refused)
 
 
 def detect_format(path: Path, text: str | None) -> str:
@@ -528,35 +638,76 @@ def _record_from(raw: RawSeries, a: int, b: int, label: str, qc: QCSettings) -> 
     return SeaRecord(z, raw.fs_hz, start, label, raw.station, log)
 
 
-def block_bounds(n: int, fs_hz: float, block_s: float) -> list[tuple[int, int]]:
-    """[start, stop) indices of the consecutive whole blocks of ``block_s`` seconds."""
+def block_size(block_s: float, fs_hz: float) -> int:
+    """Nominal block length in samples, ``round(block_s·fs)``."""
     if not (np.isfinite(block_s) and block_s > 0):
         raise ConfigError(f"block_s={block_s}: must be > 0 s")
     size = int(round(block_s * fs_hz))
     if size < 2:
         raise ConfigError(f"block_s={block_s} s is shorter than 2 samples at {fs_hz} Hz")
-    return [(k * size, (k + 1) * size) for k in range(n // size)]
+    return size
 
 
-def file_blocks(n: int, fs_hz: float, block_s: float) -> list[tuple[int, int]]:
-    """The blocks a file is cut into: its whole blocks of ``block_s`` seconds, or, when it is
-    shorter than one block (a 30-minute buoy file a sample or two short of 1800 s, say), the
-    whole file as its one block. The one rule of ``path#block=N``, :func:`split_blocks` and
-    :func:`list_records`."""
-    return block_bounds(n, fs_hz, block_s) or [(0, n)]
+#: A block may be this many samples short of its nominal length: a 30-minute Waverider file
+#: holds 2302–2304 of the 2304 samples of 1800 s at 1.28 Hz.
+BLOCK_SHORT_SAMPLES = 2
+
+
+def invalid_mask(raw: RawSeries, qc: QCSettings = DEFAULT_QC) -> np.ndarray:
+    """Samples the source marks invalid (flags, fill values, empty slots) or that are not
+    finite or beyond ±``qc.max_abs_m``: what quality control cannot keep as they are."""
+    invalid = ~np.isfinite(raw.z_m)
+    for m in raw.bad.values():
+        invalid |= m
+    with np.errstate(invalid="ignore"):
+        invalid |= np.abs(raw.z_m) > qc.max_abs_m
+    return invalid
+
+
+def good_spans(invalid: np.ndarray, max_fill_samples: int) -> list[tuple[int, int]]:
+    """[start, stop) spans between the invalid runs longer than ``max_fill_samples`` (those
+    quality control would refuse); shorter runs stay inside a span (they are filled)."""
+    n = invalid.size
+    cuts = [(a, b) for a, b in runs(invalid) if b - a > max_fill_samples]
+    spans, at = [], 0
+    for a, b in cuts:
+        if a > at:
+            spans.append((at, a))
+        at = b
+    if at < n:
+        spans.append((at, n))
+    return spans
+
+
+def file_blocks(raw: RawSeries, block_s: float = DEFAULT_BLOCK_S,
+                qc: QCSettings = DEFAULT_QC) -> list[tuple[int, int]]:
+    """[start, stop) grid indices of the blocks of a file: the one rule of ``path#block=N``,
+    :func:`split_blocks` and :func:`list_records`.
+
+    * A file shorter than one block is its one block (whatever its gaps).
+    * Otherwise blocks are laid on the contiguous data: the file is cut at every run of
+      invalid samples longer than the ``qc.max_fill_samples`` that may be filled
+      (:func:`good_spans`), and each span holds consecutive blocks of ``block_s`` from its
+      first sample; the last block of a span may be up to :data:`BLOCK_SHORT_SAMPLES` short.
+      A span shorter than that holds no block (``list_records`` lists it, and why).
+    """
+    size = block_size(block_s, raw.fs_hz)
+    if raw.n < size:
+        return [(0, raw.n)]
+    out = []
+    for a, b in good_spans(invalid_mask(raw, qc), qc.max_fill_samples):
+        k = (b - a + BLOCK_SHORT_SAMPLES) // size
+        out.extend((a + i * size, min(a + (i + 1) * size, b)) for i in range(k))
+    return out
 
 
 def split_blocks(path, block_s: float = DEFAULT_BLOCK_S, fs=None, units=None, column=None,
                  qc: QCSettings = DEFAULT_QC) -> list[SeaRecord | DataError]:
-    """All consecutive blocks of a file, each a record or the DataError that refused it.
-
-    Blocks are aligned to the file start; a trailing partial block is not returned (listed by
-    :func:`list_records`). A file shorter than one block gives one record of the whole file.
-    """
+    """All blocks of a file (:func:`file_blocks`), each a record or the DataError that
+    refused it."""
     raw = read_series(path, fs=fs, units=units, column=column)
-    bounds = file_blocks(raw.n, raw.fs_hz, block_s)
     out: list[SeaRecord | DataError] = []
-    for i, (a, b) in enumerate(bounds):
+    for i, (a, b) in enumerate(file_blocks(raw, block_s, qc)):
         try:
             out.append(_record_from(raw, a, b, f"{path}#block={i}", qc))
         except DataError as exc:
@@ -566,7 +717,8 @@ def split_blocks(path, block_s: float = DEFAULT_BLOCK_S, fs=None, units=None, co
 
 def load_file(path, block=None, block_s=None, fs=None, units=None, column=None,
               qc: QCSettings = DEFAULT_QC) -> SeaRecord:
-    """Load a file (whole, or one block of it) as a quality-controlled record."""
+    """Load a file (whole, or one block of :func:`file_blocks`) as a quality-controlled
+    record."""
     fs_v = _opt_float(fs, "fs", path)
     raw = read_series(path, fs=fs_v, units=units, column=column)
     if block is None:
@@ -584,10 +736,11 @@ def load_file(path, block=None, block_s=None, fs=None, units=None, column=None,
     except ValueError:
         raise ConfigError(f"{path}: block={block!r} is not an integer") from None
     length = _opt_float(block_s, "block_s", path) or DEFAULT_BLOCK_S
-    bounds = file_blocks(raw.n, raw.fs_hz, length)
+    bounds = file_blocks(raw, length, qc)
     if not 0 <= index < len(bounds):
         raise ConfigError(f"{path}: block={index} out of range: the file holds {len(bounds)} "
-                          f"whole block(s) of {length:g} s")
+                          f"block(s) of {length:g} s on its contiguous data (see `wectune "
+                          f"records {path}`)")
     a, b = bounds[index]
     return _record_from(raw, a, b, f"{path}#block={index}", qc)
 
@@ -601,17 +754,32 @@ def _opt_float(value, key: str, path) -> float | None:
         raise ConfigError(f"{path}: {key}={value!r} is not a number") from None
 
 
-_DATA_SUFFIXES = (".raw", ".nc", ".csv", ".csv.gz", ".dat", ".txt", ".txt.gz", ".dat.gz")
+#: The one rule of which files are records: these endings (any case) ...
+RECORD_SUFFIXES = (".raw", ".nc", ".nc4", ".csv", ".csv.gz", ".dat", ".dat.gz", ".txt",
+                   ".txt.gz")
+#: ... except these (the position logs beside Spotter displacement files).
+NOT_RECORD_SUFFIXES = ("_loc.csv", "_loc.csv.gz")
+
+
+def is_record_file(path) -> bool:
+    """True for a file whose name says it is a record (:data:`RECORD_SUFFIXES`, not
+    :data:`NOT_RECORD_SUFFIXES`, not hidden). The one rule of ``wectune records`` and of
+    study folders."""
+    name = Path(path).name.lower()
+    return (not name.startswith(".") and name.endswith(RECORD_SUFFIXES)
+            and not name.endswith(NOT_RECORD_SUFFIXES))
 
 
 def data_files(path) -> list[Path]:
-    """The record files of a folder (by extension, sorted), or the file itself."""
+    """The record files of a folder and of its sub-folders (:func:`is_record_file`, sorted
+    by path; hidden folders skipped), or the file itself."""
     p = Path(path)
     if p.is_dir():
-        files = [f for f in sorted(p.iterdir()) if f.is_file()
-                 and f.name.lower().endswith(_DATA_SUFFIXES)
-                 and not f.name.lower().endswith(("_loc.csv",))]
-        return files
+        found = []
+        for root, dirs, files in os.walk(p):
+            dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+            found.extend(Path(root) / f for f in files if is_record_file(f))
+        return sorted(found)
     if not p.exists():
         raise DataError(f"{p}: no such file or folder")
     return [p]
@@ -619,14 +787,20 @@ def data_files(path) -> list[Path]:
 
 def list_records(path, block_s: float = DEFAULT_BLOCK_S, qc: QCSettings = DEFAULT_QC
                  ) -> list[dict]:
-    """Describe what a file or folder holds: one row per block (usable or refused).
+    """Describe what a file or folder (with its sub-folders) holds: one row per block
+    (usable or refused) and one per stretch of a file in no block, saying why.
+
+    Every sample of a readable file is counted in exactly one row (``n_file_samples``):
+    those in usable blocks are kept, the others are refused with the row's reason, so the
+    rows of a file sum to the samples the file holds.
 
     Returns
     -------
     list of dict
-        ``spec`` (to pass to :func:`~wectune.waves.load_record`), ``file``, ``block``,
-        ``start_time``, ``duration_s``, ``n_samples``, ``fs_hz``, ``usable``, ``Hs_m``
-        (4√m0, NaN if refused), ``n_filled``, ``n_flagged``, ``longest_gap_s``, ``reason``.
+        ``spec`` (to pass to :func:`~wectune.waves.load_record`; ``""`` for a row that is no
+        block), ``file``, ``block``, ``start_time``, ``duration_s``, ``n_samples`` (grid
+        slots), ``n_file_samples``, ``fs_hz``, ``usable``, ``Hs_m`` (Hm0, NaN if refused),
+        ``n_filled``, ``n_spikes``, ``longest_gap_s``, ``reason``.
     """
     from wectune.waves.spectra import sea_state_statistics
 
@@ -634,23 +808,23 @@ def list_records(path, block_s: float = DEFAULT_BLOCK_S, qc: QCSettings = DEFAUL
     for f in data_files(path):
         try:
             raw = read_series(f)
+            bounds = file_blocks(raw, block_s, qc)
         except (DataError, ConfigError) as exc:
             rows.append({"spec": str(f), "file": str(f), "block": None, "usable": False,
-                         "reason": str(exc)})
+                         "n_file_samples": 0, "reason": str(exc)})
             continue
-        bounds = file_blocks(raw.n, raw.fs_hz, block_s)
         single = len(bounds) == 1 and bounds[0] == (0, raw.n)
-        invalid_all = np.zeros(raw.n, dtype=bool)
-        for m in raw.bad.values():
-            invalid_all |= m
-        invalid_all |= ~np.isfinite(raw.z_m)
+        invalid_all = invalid_mask(raw, qc)
+        from_file = raw.from_file
+        covered = np.zeros(raw.n, dtype=bool)
         for i, (a, b) in enumerate(bounds):
+            covered[a:b] = True
             label = str(f) if single else f"{f}#block={i}"
             gaps = [(y - x) for x, y in runs(invalid_all[a:b])]
             row = {"spec": label, "file": str(f), "block": None if single else i,
-                   "start_time": None if raw.start_time is None else str(
-                       raw.start_time + np.timedelta64(int(round(a / raw.fs_hz * 1e6)), "us")),
-                   "duration_s": (b - a) / raw.fs_hz, "n_samples": b - a, "fs_hz": raw.fs_hz,
+                   "start_time": _start_of(raw, a), "duration_s": (b - a) / raw.fs_hz,
+                   "n_samples": b - a, "n_file_samples": int(from_file[a:b].sum()),
+                   "fs_hz": raw.fs_hz,
                    "longest_gap_s": (max(gaps) / raw.fs_hz) if gaps else 0.0}
             try:
                 rec = _record_from(raw, a, b, label, qc)
@@ -661,11 +835,41 @@ def list_records(path, block_s: float = DEFAULT_BLOCK_S, qc: QCSettings = DEFAUL
                 row.update(usable=False, Hs_m=float("nan"), n_filled=0, n_spikes=0,
                            reason=str(exc))
             rows.append(row)
-        rest = raw.n - (bounds[-1][1] if bounds else 0)
-        if rest > 0 and not single:
+        for a, b in runs(~covered):
+            n_bad = int(invalid_all[a:b].sum())
+            parts = []
+            if n_bad:
+                kinds = sorted(k for k, m in raw.bad.items() if np.any(m[a:b]))
+                known = np.zeros(b - a, dtype=bool)
+                for m in raw.bad.values():
+                    known |= m[a:b]
+                if np.any(~np.isfinite(raw.z_m[a:b]) & ~known):
+                    kinds.append("non_finite")
+                longest = max(y - x for x, y in runs(invalid_all[a:b]))
+                parts.append(f"{n_bad} invalid sample(s) ({', '.join(kinds) or 'implausible'}; "
+                             f"longest run {longest / raw.fs_hz:.1f} s, more than the "
+                             f"{qc.max_fill_samples} that may be filled)")
+            if b - a - n_bad:
+                parts.append(f"{b - a - n_bad} valid sample(s) in stretches shorter than a "
+                             f"{block_s:g}-s block")
+            rows.append({"spec": "", "file": str(f), "block": None,
+                         "start_time": _start_of(raw, a), "duration_s": (b - a) / raw.fs_hz,
+                         "n_samples": b - a, "n_file_samples": int(from_file[a:b].sum()),
+                         "fs_hz": raw.fs_hz, "usable": False, "Hs_m": float("nan"),
+                         "longest_gap_s": 0.0, "n_filled": 0, "n_spikes": 0,
+                         "reason": "not in a block: " + "; ".join(parts)})
+        if raw.n_refused:
+            entries = [e for e in raw.log if e.action == "refused"]
             rows.append({"spec": "", "file": str(f), "block": None, "start_time": None,
-                         "duration_s": rest / raw.fs_hz, "n_samples": rest, "fs_hz": raw.fs_hz,
-                         "usable": False, "Hs_m": float("nan"), "longest_gap_s": 0.0,
-                         "n_filled": 0, "n_spikes": 0,
-                         "reason": f"trailing {rest / raw.fs_hz:.0f} s shorter than a block"})
+                         "duration_s": 0.0, "n_samples": 0, "n_file_samples": raw.n_refused,
+                         "fs_hz": raw.fs_hz, "usable": False, "Hs_m": float("nan"),
+                         "longest_gap_s": 0.0, "n_filled": 0, "n_spikes": 0,
+                         "reason": "refused while reading: " + "; ".join(
+                             e.detail for e in entries)})
     return rows
+
+
+def _start_of(raw: RawSeries, a: int) -> str | None:
+    if raw.start_time is None:
+        return None
+    return str(raw.start_time + np.timedelta64(int(round(a / raw.fs_hz * 1e6)), "us"))
