@@ -18,7 +18,9 @@ EXIT_USER_ERROR = 2
 #: Help texts shared by the commands, so that one option means one thing everywhere.
 RECORD_HELP = ("Record: a file (Datawell .raw, CDIP .nc, Spotter _FLT.csv[.gz], text/CSV), "
                "optionally path#block=N[,block_s=S][,fs=HZ][,units=m|cm|mm][,column=C]; or "
-               "builtin:two-wave, builtin:S1..S6, regular:H=2,T=8.")
+               "builtin:two-wave, builtin:S1..S6, regular:H=2,T=8; a sea from a spectrum: "
+               "jonswap:Hs=2,Tp=8[,gamma=3.3,seed=1,duration=1800,fs=1.28], "
+               "pm:Hs=2,Tp=8[,...], spectrum:FILE,units=hz|rad_s[,seed=..].")
 ESTIMATOR_HELP = ("ekf, fll, hht (any case), or a constant tuning: const:wp, const:we, "
                   "const:w1, const:<statistic> (omega_p, omega_e, omega_1, force_omega_e, "
                   "force_omega_1) or const:<rad/s>.")

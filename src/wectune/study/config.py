@@ -191,10 +191,6 @@ def _replace(cfg: StudyConfig, **changes) -> StudyConfig:
     return StudyConfig(**data)
 
 
-def _is_spec(text: str) -> bool:
-    return text.startswith(("builtin:", "regular:"))
-
-
 # ---------------------------------------------------------------------------------------------
 # validation helpers: each names the key and the file
 
@@ -305,18 +301,13 @@ def _parse_records(table: dict, origin: str, base: Path | None) -> RecordsSpec:
     if not specs and not paths:
         raise c.error("specs", "no records: give at least one entry in 'specs' or 'paths'")
     if base is not None:
-        specs = tuple(s if _is_spec(s) else _resolve_spec(s, base) for s in specs)
+        from wectune.waves.specs import with_base
+
+        specs = tuple(with_base(s, base) for s in specs)
         paths = tuple(str((base / p).resolve()) if not Path(p).is_absolute() else p
                       for p in paths)
     return RecordsSpec(specs=specs, paths=paths, pattern=pattern, block_length_s=block,
                        max_records=max_records)
-
-
-def _resolve_spec(spec: str, base: Path) -> str:
-    path, sep, rest = spec.partition("#")
-    if not Path(path).is_absolute():
-        path = str((base / path).resolve())
-    return path + sep + rest
 
 
 def _parse_estimators(items, origin: str) -> tuple[EstimatorSpec, ...]:

@@ -95,14 +95,11 @@ def _file_blocks(path: Path, block_length_s: float) -> list[str]:
 
 def resolve_records(cfg: StudyConfig) -> list[str]:
     """Every record spec of the study, in order (specs first, then paths)."""
-    from wectune.waves.specs import parse_file_options
+    from wectune.waves.specs import check_spec
 
     specs = list(cfg.records.specs)
     for spec in specs:
-        if not spec.startswith(("builtin:", "regular:")):
-            path, _ = parse_file_options(spec)  # a bad option fails before any work starts
-            if not Path(path).is_file():
-                raise ConfigError(f"records: {spec}: no such file {path}")
+        check_spec(spec)  # a bad option or a missing file fails before any work starts
     for path in cfg.records.paths:
         specs.extend(_expand_path(path, cfg.records.pattern, cfg.records.block_length_s))
     if cfg.records.max_records is not None:
