@@ -27,11 +27,12 @@ import gzip
 import os
 import zlib
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from wectune.errors import ConfigError, DataError
+from wectune.errors import ConfigError, DataError, ParameterError
 from wectune.waves.qc import DEFAULT_QC, QCSettings, apply_qc, runs
 from wectune.waves.record import QualityLog, SeaRecord
 
@@ -319,86 +320,205 @@ def read_datawell_raw(path: Path) -> RawSeries:
                      {"flagged": flagged}, log)
 
 
-def _nc_value(var) -> float:
-    return float(np.asarray(var[...]).reshape(-1)[0])
+#: What the netCDF/HDF5 libraries and numpy raise on a damaged or odd file (turned into a
+#: DataError naming the file; never a traceback).
+_FILE_ERRORS = (OSError, ValueError, TypeError, KeyError, IndexError, AttributeError,
+                OverflowError, RuntimeError, UnicodeError, MemoryError, ZeroDivisionError)
+
+#: Largest series a reader takes (about 2.5 years at 1.28 Hz): a damaged header that claims
+#: more is refused before anything is allocated.
+MAX_SAMPLES = 100_000_000
+
+#: Largest filter delay accepted, s (Datawell's is 133.3 s at 1.28 Hz).
+MAX_FILTER_DELAY_S = 3600.0
+
+#: Sampling rates a wave record may have, Hz: a step longer than 100 s cannot resolve a sea,
+#: and no buoy samples above 1 kHz.
+MIN_RATE_HZ, MAX_RATE_HZ = 0.01, 1000.0
+
+
+def check_rate(fs_hz: float, path, what: str = "sampling rate") -> float:
+    """The rate as a float if it is finite and within [MIN_RATE_HZ, MAX_RATE_HZ], else a
+    DataError naming the file."""
+    fs = float(fs_hz)
+    if not (np.isfinite(fs) and MIN_RATE_HZ <= fs <= MAX_RATE_HZ):
+        raise DataError(f"{path}: {what} {fs:g} Hz is not a wave record's (must be "
+                        f"{MIN_RATE_HZ:g}–{MAX_RATE_HZ:g} Hz)")
+    return fs
+
+
+_EARLIEST = np.datetime64("1900-01-01T00:00:00", "us")
+_LATEST = np.datetime64("2200-01-01T00:00:00", "us")
+
+
+def _nc_series(var, name: str, path: Path) -> np.ndarray:
+    """A 1-D numeric variable as float64 with masked (fill) values as NaN."""
+    if var.ndim != 1:
+        raise DataError(f"{path}: variable {name} has shape {tuple(var.shape)}; expected one "
+                        "dimension")
+    if var.size > MAX_SAMPLES:
+        raise DataError(f"{path}: variable {name} claims {var.size} samples (more than "
+                        f"{MAX_SAMPLES}): a damaged file?")
+    if np.dtype(var.dtype).kind not in "iufb":
+        raise DataError(f"{path}: variable {name} is of type {var.dtype}, not numeric")
+    return np.ma.filled(np.ma.asarray(var[:], dtype=np.float64), np.nan)
+
+
+def _nc_value(var, name: str, path: Path) -> float:
+    """A numeric scalar (or the first value of a 1-D variable), finite and not the fill."""
+    if np.dtype(var.dtype).kind not in "iuf":
+        raise DataError(f"{path}: variable {name} is of type {var.dtype}, not numeric")
+    if var.size < 1:
+        raise DataError(f"{path}: variable {name} is empty")
+    value = np.ma.asarray(var[...]).reshape(-1)[0]
+    if value is np.ma.masked:
+        raise DataError(f"{path}: variable {name} holds its fill value (no value)")
+    value = float(value)
+    if not np.isfinite(value):
+        raise DataError(f"{path}: variable {name} = {value} is not finite")
+    return value
+
+
+def _check_time(t: np.datetime64, what: str, path: Path) -> np.datetime64:
+    if not (_EARLIEST <= t < _LATEST):
+        raise DataError(f"{path}: {what} {t} is outside 1900–2200: a damaged time axis?")
+    return t
+
+
+def _cdip_grouped(ds, path: Path, log: QualityLog):
+    g = ds.groups["XYZ"]
+    need = ("z", "FlagPrimary", "SampleRate", "FilterDelay", "t")
+    missing = [v for v in need if v not in g.variables]
+    if missing:
+        raise DataError(f"{path}: group XYZ lacks variable(s) {', '.join(missing)}")
+    z = _nc_series(g["z"], "XYZ/z", path)
+    flags = _nc_series(g["FlagPrimary"], "XYZ/FlagPrimary", path)
+    fs = _nc_value(g["SampleRate"], "XYZ/SampleRate", path)
+    delay = _nc_value(g["FilterDelay"], "XYZ/FilterDelay", path)
+    tv = g["t"]
+    units = getattr(tv, "units", None)
+    if not isinstance(units, str):
+        raise DataError(f"{path}: XYZ/t has no units (expected e.g. 'nanoseconds since "
+                        "2022-01-02 00:00:00')")
+    unit, _, origin = units.partition(" since ")
+    scale = {"nanoseconds": 1e-9, "microseconds": 1e-6, "milliseconds": 1e-3,
+             "seconds": 1.0}.get(unit.strip())
+    if scale is None or not origin:
+        raise DataError(f"{path}: XYZ/t units {units!r} not understood")
+    t_raw = _nc_series(tv, "XYZ/t", path)
+    if t_raw.size != z.size:
+        raise DataError(f"{path}: XYZ/t has {t_raw.size} values for {z.size} samples of z")
+    if t_raw.size == 0 or not np.all(np.isfinite(t_raw)):
+        raise DataError(f"{path}: XYZ/t is empty or holds non-finite times")
+    if np.any(np.diff(t_raw) <= 0):
+        k = int(np.flatnonzero(np.diff(t_raw) <= 0)[0]) + 1
+        raise DataError(f"{path}: XYZ/t does not increase at index {k}")
+    try:
+        origin_dt = np.datetime64(origin.strip().replace(" ", "T"), "ns")
+    except ValueError:
+        raise DataError(f"{path}: XYZ/t origin {origin!r} is not a date") from None
+    offset_s = t_raw[0] * scale
+    if not abs(offset_s) < 1e10:
+        raise DataError(f"{path}: XYZ/t starts {offset_s:.3g} s from its origin: a damaged "
+                        "time axis?")
+    start = _check_time((origin_dt + np.timedelta64(int(round(offset_s * 1e9)), "ns")
+                         ).astype("datetime64[us]"), "XYZ start time", path)
+    station = ""
+    if "Meta" in ds.groups and "name" in ds.groups["Meta"].variables:
+        station = str(ds.groups["Meta"]["name"][...])
+    if t_raw.size > 1:
+        t_s = (t_raw - t_raw[0]) * scale
+        jitter = t_s - np.arange(t_s.size) / fs
+        if np.max(np.abs(jitter)) > 0.01 / fs:
+            log.add("irregular_time", 0.0, t_s[-1], t_s.size, "kept on the nominal grid",
+                    f"file time axis departs from start + i/fs by up to "
+                    f"{np.max(np.abs(jitter)):.3g} s")
+    return z, flags, fs, delay, start, station
+
+
+def _cdip_flat(ds, path: Path):
+    import netCDF4
+
+    need = ("xyzZDisplacement", "xyzFlagPrimary", "xyzStartTime", "xyzSampleRate",
+            "xyzFilterDelay")
+    missing = [v for v in need if v not in ds.variables]
+    if missing:
+        raise DataError(f"{path}: not a CDIP xyz file: lacks {', '.join(missing)} "
+                        "(and has no XYZ group)")
+    z = _nc_series(ds["xyzZDisplacement"], "xyzZDisplacement", path)
+    flags = _nc_series(ds["xyzFlagPrimary"], "xyzFlagPrimary", path)
+    fs = _nc_value(ds["xyzSampleRate"], "xyzSampleRate", path)
+    delay = _nc_value(ds["xyzFilterDelay"], "xyzFilterDelay", path)
+    st = ds["xyzStartTime"]
+    first = _nc_value(st, "xyzStartTime", path)
+    units = getattr(st, "units", None)
+    if not isinstance(units, str):
+        raise DataError(f"{path}: xyzStartTime has no units")
+    try:
+        t_first = netCDF4.num2date(first, units, getattr(st, "calendar", "standard"),
+                                   only_use_cftime_datetimes=False)
+        start = np.datetime64(t_first.isoformat(), "us")
+    except _FILE_ERRORS as exc:
+        raise DataError(f"{path}: xyzStartTime {first!r} in {units!r} is not a time "
+                        f"({exc})") from None
+    station = str(getattr(ds, "platform_id", getattr(ds, "id", "")))
+    return z, flags, fs, delay, _check_time(start, "xyzStartTime", path), station
 
 
 def read_cdip_netcdf(path: Path) -> RawSeries:
-    """CDIP xyz netCDF (grouped extract or CDIP's flat layout)."""
+    """CDIP xyz netCDF (grouped extract or CDIP's flat layout).
+
+    Metadata are validated: z and the flags one-dimensional, numeric and of one length, the
+    time axis with units, finite, increasing and as long as z, the sample rate finite and
+    > 0, the filter delay finite, not the fill value and at most an hour, the start between
+    1900 and 2200. Whatever the netCDF/HDF5 libraries raise on a damaged file is a DataError
+    naming the file.
+    """
     import netCDF4
 
+    path = Path(path)
     try:
         ds = netCDF4.Dataset(str(path))
-    except (OSError, ValueError) as exc:
+    except _FILE_ERRORS as exc:
         raise DataError(f"{path}: not a readable netCDF file ({exc})") from None
+    log = QualityLog()
     try:
-        log = QualityLog()
-        if "XYZ" in ds.groups:
-            g = ds.groups["XYZ"]
-            need = ("z", "FlagPrimary", "SampleRate", "FilterDelay", "t")
-            missing = [v for v in need if v not in g.variables]
-            if missing:
-                raise DataError(f"{path}: group XYZ lacks variable(s) {', '.join(missing)}")
-            z = np.ma.filled(g["z"][:].astype(np.float64), np.nan)
-            flags = np.ma.filled(g["FlagPrimary"][:], 9).astype(np.int64)
-            fs = _nc_value(g["SampleRate"])
-            delay = _nc_value(g["FilterDelay"])
-            tv = g["t"]
-            unit, _, origin = tv.units.partition(" since ")
-            scale = {"nanoseconds": 1e-9, "microseconds": 1e-6, "milliseconds": 1e-3,
-                     "seconds": 1.0}.get(unit.strip())
-            if scale is None or not origin:
-                raise DataError(f"{path}: XYZ/t units {tv.units!r} not understood")
-            t_raw = np.asarray(tv[:], dtype=np.float64)
-            try:
-                origin_dt = np.datetime64(origin.strip().replace(" ", "T"), "ns")
-            except ValueError:
-                raise DataError(f"{path}: XYZ/t origin {origin!r} is not a date") from None
-            start = (origin_dt + np.timedelta64(int(round(t_raw[0] * scale * 1e9)), "ns")
-                     ).astype("datetime64[us]")
-            station = ""
-            if "Meta" in ds.groups and "name" in ds.groups["Meta"].variables:
-                station = str(ds.groups["Meta"]["name"][...])
-            if t_raw.size > 1:
-                t_s = (t_raw - t_raw[0]) * scale
-                jitter = t_s - np.arange(t_s.size) / fs
-                if np.max(np.abs(jitter)) > 0.01 / fs:
-                    log.add("irregular_time", 0.0, t_s[-1], t_s.size, "kept on the nominal grid",
-                            f"file time axis departs from start + i/fs by up to "
-                            f"{np.max(np.abs(jitter)):.3g} s")
-        else:
-            need = ("xyzZDisplacement", "xyzFlagPrimary", "xyzStartTime", "xyzSampleRate",
-                    "xyzFilterDelay")
-            missing = [v for v in need if v not in ds.variables]
-            if missing:
-                raise DataError(f"{path}: not a CDIP xyz file: lacks {', '.join(missing)} "
-                                "(and has no XYZ group)")
-            z = np.ma.filled(ds["xyzZDisplacement"][:].astype(np.float64), np.nan)
-            flags = np.ma.filled(ds["xyzFlagPrimary"][:], 9).astype(np.int64)
-            fs = _nc_value(ds["xyzSampleRate"])
-            delay = _nc_value(ds["xyzFilterDelay"])
-            st = ds["xyzStartTime"]
-            t_first = netCDF4.num2date(st[...], st.units, getattr(st, "calendar", "standard"),
-                                       only_use_cftime_datetimes=False)
-            start = np.datetime64(t_first.isoformat(), "us")
-            station = str(getattr(ds, "platform_id", getattr(ds, "id", "")))
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            if "XYZ" in ds.groups:
+                z, flags, fs, delay, start, station = _cdip_grouped(ds, path, log)
+            else:
+                z, flags, fs, delay, start, station = _cdip_flat(ds, path)
+    except DataError:
+        raise
+    except _FILE_ERRORS as exc:
+        raise DataError(f"{path}: damaged netCDF file ({type(exc).__name__}: {exc})") from None
     finally:
-        ds.close()
-    if not (np.isfinite(fs) and fs > 0):
-        raise DataError(f"{path}: sample rate {fs} Hz is not valid")
+        try:
+            ds.close()
+        except _FILE_ERRORS:
+            pass
+    if flags.size != z.size:
+        raise DataError(f"{path}: {flags.size} primary flags for {z.size} samples of z")
+    if z.size < 2:
+        raise DataError(f"{path}: {z.size} sample(s) of z; nothing to analyse")
+    fs = check_rate(fs, path, "sample rate")
+    if abs(delay) > MAX_FILTER_DELAY_S:
+        raise DataError(f"{path}: filter delay {delay:g} s is not a filter delay (more than "
+                        f"{MAX_FILTER_DELAY_S:g} s)")
     fs = float(f"{fs:.7g}")  # stored as float32: 1.28 reads back as 1.2799999713...
     start = start - np.timedelta64(int(round(delay * 1e6)), "us")
     n = z.size
     log.add("time_reference", 0.0, n / fs, n, "applied",
             f"start time corrected by the filter delay of {delay:g} s (CDIP: t = start + i/fs "
             "− delay)")
+    flag_int = np.where(np.isfinite(flags), flags, 9.0)
     with np.errstate(invalid="ignore"):
         fill = np.isclose(z, CDIP_FILL, atol=0.005)
-    flagged = ~np.isin(flags, (1, 2)) & ~fill
-    fill_flagged = fill | ~np.isin(flags, (1, 2))
-    bad = {"fill_value": fill, "flagged": flagged & ~fill}
-    values = ", ".join(f"{v}: {int(np.sum(flags == v))}" for v in np.unique(flags))
-    log.add("flags", 0.0, n / fs, int(fill_flagged.sum()), "read",
+    good_flag = np.isin(flag_int, (1.0, 2.0))
+    bad = {"fill_value": fill, "flagged": ~good_flag & ~fill}
+    values = ", ".join(f"{v:g}: {int(np.sum(flag_int == v))}" for v in np.unique(flag_int))
+    log.add("flags", 0.0, n / fs, int((fill | ~good_flag).sum()), "read",
             f"FlagPrimary counts {{{values}}}; kept 1 (good) and 2 (not evaluated)")
     return RawSeries(z, fs, start, str(path), station, bad, log)
 
@@ -423,10 +543,11 @@ def read_spotter_csv(path: Path, text: str) -> RawSeries:
     pos = steps[steps > 0]
     if pos.size == 0:
         raise DataError(f"{path}: time stamps do not advance")
-    fs = round(100.0 / float(np.median(pos))) / 100.0  # Spotter rates are 2.5 Hz: drop clock noise
-    if not (np.isfinite(fs) and fs > 0):
-        raise DataError(f"{path}: median time step {float(np.median(pos)):.6g} s gives no "
+    step = float(np.median(pos))
+    if not (np.isfinite(step) and 1.0 / MAX_RATE_HZ <= step <= 1.0 / MIN_RATE_HZ):
+        raise DataError(f"{path}: median time step {step:.6g} s gives no wave-record "
                         "sampling rate (Spotter logs are at 2.5 Hz)")
+    fs = check_rate(round(100.0 / step) / 100.0, path)  # Spotter rates are 2.5 Hz: drop clock noise
     unit = header[iz].lower()
     factor = 0.001 if "mm" in unit else _unit_factor_from_text(unit, path) or 0.001
     log.add("units", 0.0, float("nan"), len(data), "converted", f"{header[iz]} to m, fs {fs} Hz "
@@ -552,9 +673,11 @@ def read_text_table(path: Path, text: str, fs: float | None = None, units: str |
         pos = steps[steps > 0]
         if pos.size == 0:
             raise DataError(f"{path}: time column does not advance")
-        fs_est = float(f"{1.0 / float(np.median(pos)):.9g}")  # drop round-off of the stamps
-        if not np.isfinite(fs_est) or fs_est <= 0:
+        step = float(np.median(pos))
+        if not (np.isfinite(step) and step > 0):
             raise DataError(f"{path}: cannot derive a sampling rate from the time column")
+        fs_est = check_rate(float(f"{1.0 / step:.9g}"), path,  # drop round-off of the stamps
+                            "sampling rate from the median time step:")
         z, missing, _, kept = _grid_from_times(t, z, fs_est, path, log)
         fs_used = fs_est
         n_refused = int((~kept).sum())
@@ -568,8 +691,8 @@ def read_text_table(path: Path, text: str, fs: float | None = None, units: str |
             raise DataError(f"{path}: no time column; give the sampling rate, e.g. "
                             f"'{path}#fs=1.28'")
         fs_used = float(fs)
-        if not (np.isfinite(fs_used) and fs_used > 0):
-            raise ConfigError(f"{path}: fs={fs} must be > 0 Hz")
+        if not (np.isfinite(fs_used) and MIN_RATE_HZ <= fs_used <= MAX_RATE_HZ):
+            raise ConfigError(f"{path}: fs={fs} must be {MIN_RATE_HZ:g}–{MAX_RATE_HZ:g} Hz")
         bad = {}
         n_refused = 0
         log.add("time_reference", 0.0, z.size / fs_used, z.size, "assumed",
@@ -595,7 +718,17 @@ def detect_format(path: Path, text: str | None) -> str:
 
 
 def read_series(path, fs=None, units=None, column=None) -> RawSeries:
-    """Read a file into a :class:`RawSeries` (no quality control yet)."""
+    """Read a file into a :class:`RawSeries` (no quality control yet).
+
+    Raises
+    ------
+    DataError
+        Naming the file and the problem, for anything a missing, damaged or malformed file
+        can cause (decompression, decoding, netCDF/HDF5, types, shapes, overflow).
+    ConfigError
+        Options that do not apply to the file (``fs``/``units`` for netCDF, a missing
+        ``column``).
+    """
     path = Path(path)
     if not path.exists():
         raise DataError(f"{path}: file not found")
@@ -605,17 +738,27 @@ def read_series(path, fs=None, units=None, column=None) -> RawSeries:
         if fs is not None or units is not None:
             raise ConfigError(f"{path}: fs/units options do not apply to netCDF files")
         return read_cdip_netcdf(path)
-    with open(path, "rb") as fh:
-        magic = fh.read(4)
+    try:
+        with open(path, "rb") as fh:
+            magic = fh.read(4)
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read ({exc.strerror})") from None
     if magic[:3] == b"CDF" or magic == b"\x89HDF":
         return read_cdip_netcdf(path)
-    text = _read_text(path)
-    fmt = detect_format(path, text)
-    if fmt == "spotter-csv":
-        return read_spotter_csv(path, text)
-    if fmt == "datawell-raw":
-        return read_datawell_raw(path)
-    return read_text_table(path, text, fs=fs, units=units, column=column)
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            text = _read_text(path)
+            fmt = detect_format(path, text)
+            if fmt == "spotter-csv":
+                return read_spotter_csv(path, text)
+            if fmt == "datawell-raw":
+                return read_datawell_raw(path)
+            return read_text_table(path, text, fs=fs, units=units, column=column)
+    except (DataError, ConfigError):
+        raise
+    except _FILE_ERRORS as exc:
+        raise DataError(f"{path}: cannot read ({type(exc).__name__}: {exc})") from None
 
 
 # ----------------------------------------------------------------------------- blocks
@@ -828,8 +971,11 @@ def list_records(path, block_s: float = DEFAULT_BLOCK_S, qc: QCSettings = DEFAUL
                    "longest_gap_s": (max(gaps) / raw.fs_hz) if gaps else 0.0}
             try:
                 rec = _record_from(raw, a, b, label, qc)
-                row.update(usable=True, Hs_m=sea_state_statistics(rec)["Hs_m"],
-                           n_filled=rec.quality.n_of_kind("gap"),
+                try:
+                    hs = sea_state_statistics(rec)["Hs_m"]
+                except ParameterError as exc:  # too short for a spectrum
+                    raise DataError(f"{label}: refused — {exc}") from None
+                row.update(usable=True, Hs_m=hs, n_filled=rec.quality.n_of_kind("gap"),
                            n_spikes=rec.quality.n_of_kind("spike"), reason="")
             except DataError as exc:
                 row.update(usable=False, Hs_m=float("nan"), n_filled=0, n_spikes=0,
