@@ -72,13 +72,12 @@ def _expand_path(path: str, pattern: str, block_length_s: float) -> list[str]:
     raise ConfigError(f"records: {path} does not exist")
 
 
-_NOT_RECORDS = {".his", ".hiw", ".md", ".txt.md", ".json", ".toml", ".png", ".html", ".pdf",
-                ".py", ".sha256", ".zip"}
-
-
 def _looks_like_record(path: Path) -> bool:
-    """Skip the summary and documentation files that sit beside buoy records."""
-    return path.suffix.lower() not in _NOT_RECORDS and path.name.lower() != "readme"
+    """The waves stage's one rule of which files are records (:func:`wectune.waves.readers.
+    is_record_file`): the summary and documentation files beside buoy records are not."""
+    from wectune.waves.readers import is_record_file
+
+    return is_record_file(path)
 
 
 def _file_blocks(path: Path, block_length_s: float) -> list[str]:
@@ -96,14 +95,11 @@ def _file_blocks(path: Path, block_length_s: float) -> list[str]:
 
 def resolve_records(cfg: StudyConfig) -> list[str]:
     """Every record spec of the study, in order (specs first, then paths)."""
-    from wectune.waves.specs import parse_file_options
+    from wectune.waves.specs import check_spec
 
     specs = list(cfg.records.specs)
     for spec in specs:
-        if not spec.startswith(("builtin:", "regular:")):
-            path, _ = parse_file_options(spec)  # a bad option fails before any work starts
-            if not Path(path).is_file():
-                raise ConfigError(f"records: {spec}: no such file {path}")
+        check_spec(spec)  # a bad option or a missing file fails before any work starts
     for path in cfg.records.paths:
         specs.extend(_expand_path(path, cfg.records.pattern, cfg.records.block_length_s))
     if cfg.records.max_records is not None:
