@@ -2,7 +2,7 @@
 
     python tests/study/pausing.py FLAG GO TARGET WHEN MATCH -- wectune-args...
 
-``TARGET`` is ``module:attr[.attr]`` (e.g. ``wectune.study.sweep_store:SweepGroup.append``),
+``TARGET`` is ``module:attr[.attr]`` (e.g. ``wectune.study.sweep_store:SweepStore.append``),
 ``WHEN`` is ``before`` or ``after`` the call, ``MATCH`` a text that ``repr`` of the call's
 arguments must contain (``""``: any call). At the first matching call the process writes its
 PID to ``FLAG`` and waits until ``GO`` exists: the test acts on a known state of the command

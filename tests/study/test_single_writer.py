@@ -235,7 +235,7 @@ def test_two_sweeps_on_one_store_the_second_refuses(tmp_path):
     from wectune.study.sweep import open_sweep
 
     store = tmp_path / "s.zarr"
-    proc, flag, go = _paused(tmp_path, "wectune.study.sweep_store:SweepGroup.append", "after",
+    proc, flag, go = _paused(tmp_path, "wectune.study.sweep_store:SweepStore.append", "after",
                              "", _sweep(store))
     try:
         _wait_paused(proc, flag, tmp_path)           # the first holds the store, mid-sweep

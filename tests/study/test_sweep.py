@@ -198,7 +198,7 @@ def _paused_sweep_cli(specs: list[str], store: Path, flag: Path, go: Path,
     ``go`` exists (``tests/study/pausing.py``), with at most WINDOW records ever submitted
     before it pauses: whatever the machine's speed, the sweep is mid-way while paused."""
     cli = _sweep_cli(specs, store, "--window", str(WINDOW), *extra)
-    return [PYTHON, PAUSING, str(flag), str(go), "wectune.study.sweep_store:SweepGroup.append",
+    return [PYTHON, PAUSING, str(flag), str(go), "wectune.study.sweep_store:SweepStore.append",
             "after", "", "--", *cli[3:]]
 
 

@@ -172,6 +172,47 @@ def test_param_grid_crosses_parameters_with_records(tmp_path, client):
     assert fll["energy_absorbed_J_mean"] == pytest.approx(energy * 1.32, rel=1e-12)
 
 
+def test_param_grid_is_one_dataset_along_param(tmp_path, client):
+    """``open_sweep`` stacks a grid's groups along ``param``, records matched by content;
+    each point's values are its group's."""
+    cfg = default_config()
+    grid_file = tmp_path / "grid.toml"
+    grid_file.write_text("[FLL]\ngamma = [0.08, 0.32, 0.5]\n")
+    grid = load_param_grid(grid_file, cfg)
+    store = tmp_path / "s.zarr"
+    _sweep(cfg, store, ["fake:1", "fake:2", "fake:3"], client, grid=grid)
+    ds = open_sweep(store)
+    assert ds.sizes["param"] == 3 and ds.sizes["record"] == 3
+    assert sorted(ds["FLL.gamma"].values.tolist()) == [0.08, 0.32, 0.5]
+    assert ds["record_key"].dims == ("record",) and ds["start_time"].dims == ("record",)
+    for name in ds["param"].values:
+        one = open_sweep(store, group=str(name))
+        for label in one["record"].values:
+            np.testing.assert_array_equal(ds["energy_absorbed_J"].sel(param=name,
+                                                                      record=label).values,
+                                          one["energy_absorbed_J"].sel(record=label).values)
+    assert open_sweep(store, group=str(ds["param"].values[0])).sizes.get("param") is None
+    with pytest.raises(ConfigError, match="several configurations"):
+        open_sweep(store, combine=False)
+
+
+def test_a_grid_over_the_limit_is_refused_unless_asked(tmp_path, capsys):
+    from wectune.study.sweep import MAX_GRID_POINTS, check_grid_size
+
+    grid = tmp_path / "big.toml"
+    # 17 x 17 = 289 points > 256
+    values = ", ".join(f"{0.01 * (i + 1):.2f}" for i in range(17))
+    grid.write_text(f"[FLL]\ngamma = [{values}]\n[EKF]\nq_omega = [{values}]\n")
+    assert len(load_param_grid(grid, default_config())) == 289 > MAX_GRID_POINTS
+    store = tmp_path / "s.zarr"
+    assert main(["sweep", "builtin:S1", "--store", str(store), "--param-grid", str(grid)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "289 points" in err and "--allow-large-grid" in err
+    assert not store.exists()                       # refused before anything was written
+    check_grid_size([{}] * 289, allow_large_grid=True)   # asked for: accepted
+    check_grid_size([{}] * MAX_GRID_POINTS)
+
+
 def test_apply_grid_point_overrides_only_named_estimators():
     cfg = default_config()
     new = apply_grid_point(cfg, {"FLL": {"gamma": 0.5}})
@@ -251,7 +292,12 @@ def test_task_lost_by_the_cluster_is_not_stored_and_rerun_does_it(tmp_path, clie
     rep = _sweep(cfg, store, ["fake:1", "fake:2"], client, task_fn=broken_task, retries=0)
     assert (rep.n_lost, rep.n_done, rep.n_failed) == (2, 0, 0)
     assert "database volume not mounted" in rep.lost[0]
-    assert open_sweep(store).sizes["record"] == 0
+    # groups are created by their first commit: nothing computed, no group
+    from wectune.study.sweep_store import SweepStore
+
+    assert SweepStore(store, create=False, read_only=True).groups() == []
+    assert [p.name for p in store.iterdir()] == ["zarr.json"]
+    assert summarize_store(store)["records_done"] == 0
     rep = _sweep(cfg, store, ["fake:1", "fake:2"], client)
     assert (rep.n_done, rep.n_skipped) == (2, 0)
 

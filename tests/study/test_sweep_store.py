@@ -112,12 +112,12 @@ def test_kill_before_commit_leaves_no_record_and_resume_is_exact(tmp_path, monke
     path = tmp_path / "s.zarr"
     _new_group(path).append([_outcome(i) for i in range(3)])
 
-    def killed(self, n):
+    def killed(self, written):
         raise KeyboardInterrupt
 
     grp = _reopen(path)
     with monkeypatch.context() as m:
-        m.setattr(SweepGroup, "_commit", killed)
+        m.setattr(SweepStore, "_commit", killed)
         with pytest.raises(KeyboardInterrupt):
             grp.append([_outcome(i) for i in range(3, 7)])
     _assert_records(path, range(3))           # scratch slots 3..6 are not visible
@@ -173,7 +173,7 @@ def test_changed_coordinates_are_refused(tmp_path):
 
 def test_same_hash_other_configuration_is_refused(tmp_path):
     path = tmp_path / "s.zarr"
-    SweepStore(path).group("cd" * 32, {"config": '{"dt_s": 0.1}'})
+    SweepStore(path).group("cd" * 32, {"config": '{"dt_s": 0.1}'}).append([_outcome(0)])
     with pytest.raises(ConfigError, match="refusing to mix"):
         SweepStore(path).group("cd" * 32, {"config": '{"dt_s": 0.2}'})
 
@@ -181,8 +181,8 @@ def test_same_hash_other_configuration_is_refused(tmp_path):
 def test_several_groups_need_a_choice(tmp_path):
     path = tmp_path / "s.zarr"
     store = SweepStore(path)
-    store.group("11" * 32, {"config": "a"})
-    store.group("22" * 32, {"config": "b"})
+    store.group("11" * 32, {"config": "a"}).append([_outcome(0)])
+    store.group("22" * 32, {"config": "b"}).append([_outcome(0)])
     with pytest.raises(ConfigError, match="several configurations"):
         SweepStore(path, create=False).find(None)
     assert SweepStore(path, create=False).find("2222").config_hash == "22" * 32

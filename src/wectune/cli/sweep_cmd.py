@@ -91,7 +91,11 @@ def register(app: typer.Typer) -> None:
                                                          "--scheduler)."),
         param_grid: Optional[Path] = typer.Option(
             None, "--param-grid", help="TOML grid of estimator parameters to cross with the "
-                                       "records."),
+                                       "records (at most 256 points without "
+                                       "--allow-large-grid)."),
+        allow_large_grid: bool = typer.Option(
+            False, "--allow-large-grid", help="Run a --param-grid of more than 256 points "
+                                              "(each point runs every record)."),
         window: Optional[int] = typer.Option(
             None, "--window", help="Records in flight at once (default 4 tasks per worker)."),
         records_per_task: int = typer.Option(
@@ -149,12 +153,14 @@ def register(app: typer.Typer) -> None:
         if hydro is not None:
             cfg = cfg.with_database(str(hydro.resolve()))
         grid = sw.load_param_grid(param_grid, cfg) if param_grid is not None else None
+        sw.check_grid_size(grid, allow_large_grid)
         executor = DaskExecutor(scheduler=scheduler, n_workers=workers, window=window,
                                 records_per_task=records_per_task)
         with stop_signals_interrupt():
             rep = sw.run_sweep(cfg, store, specs, grid=grid, executor=executor,
                                progress=progress, flush_seconds=commit_every,
-                               load_on="client" if ship_records else "worker")
+                               load_on="client" if ship_records else "worker",
+                               allow_large_grid=allow_large_grid)
         others = sorted(set(rep.groups_before) - set(rep.groups))
         if rep.new_groups and others:
             typer.echo(f"wectune: note: the configuration differs from the one(s) in {store} "

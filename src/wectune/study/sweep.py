@@ -12,7 +12,11 @@ submitting it, for workers without access to the files.
 Resuming: each configuration (cases, body, code: :func:`wectune.pipeline.configuration_key`)
 has a group of its own, and its records are keyed by their content hash. A re-run skips the
 records its configuration's group already holds; a changed configuration, database or code
-goes to a new group, so results of different configurations are never mixed.
+goes to a new group, so results of different configurations are never mixed. A group is
+created by the commit of its first record (a grid point whose records all fail to run on the
+cluster leaves nothing behind), and a grid of more than :data:`MAX_GRID_POINTS` points is
+refused unless asked for (``allow_large_grid``): each point is a configuration run on every
+record.
 
 Failures: a record whose reading or computation raises is stored with status ``failed`` and
 the reason (:func:`wectune.pipeline.tasks.execute`), and the sweep goes on. A task lost by
@@ -45,7 +49,21 @@ from wectune.study.sweep_store import SweepGroup, SweepStore
 log = logging.getLogger(__name__)
 
 __all__ = ["run_sweep", "SweepReport", "load_param_grid", "apply_grid_point", "open_sweep",
-           "summarize_store", "summarize_group", "current_failures", "DEFAULT_RECORDS_PER_TASK"]
+           "summarize_store", "summarize_group", "current_failures", "DEFAULT_RECORDS_PER_TASK",
+           "MAX_GRID_POINTS", "check_grid_size"]
+
+#: Largest parameter grid a sweep runs without ``allow_large_grid`` (``--allow-large-grid``):
+#: every point is a configuration group run on every record, so a grid beyond this is far
+#: more likely a mistake in the grid file than a plan.
+MAX_GRID_POINTS = 256
+
+
+def check_grid_size(grid: list | None, allow_large_grid: bool = False) -> None:
+    """Refuse a grid of more than :data:`MAX_GRID_POINTS` points unless allowed."""
+    if grid and len(grid) > MAX_GRID_POINTS and not allow_large_grid:
+        raise ConfigError(f"the parameter grid has {len(grid)} points, more than the limit of "
+                          f"{MAX_GRID_POINTS}: check the grid, or pass --allow-large-grid "
+                          "(allow_large_grid=True) to run it")
 
 
 @dataclass
@@ -75,7 +93,7 @@ class SweepReport:
     groups : list of str
         Group names written (one per configuration / grid point).
     new_groups : list of str
-        Groups this run created.
+        Groups this run created (by committing their first record).
     groups_before : list of str
         Groups the store held before this run.
     n_tasks : int
@@ -132,7 +150,8 @@ def _group_meta(cfg, parameters: dict, context, code: str) -> dict:
 
 def plan_groups(store: SweepStore, cfgs: list[tuple[Any, dict]], context,
                 code: str) -> tuple[list[GroupPlan], list[str]]:
-    """Open (or create) the group of each configuration; returns plans and new group names."""
+    """The group of each configuration (new ones are created by their first commit);
+    returns plans and the names of the groups the store does not hold yet."""
     existing = {g.name for g in store.groups()}
     plans, new = [], []
     for cfg, params in cfgs:
@@ -192,7 +211,8 @@ def _worker_jobs(specs: Iterable[str], plans: list[GroupPlan],
 def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
               grid: list[dict] | None = None, executor=None, progress: bool = False,
               flush_records: int = 2048, flush_seconds: float = 10.0,
-              load_on: str = "worker", load_fn: Callable | None = None) -> SweepReport:
+              load_on: str = "worker", load_fn: Callable | None = None,
+              allow_large_grid: bool = False) -> SweepReport:
     """Run every record of ``specs`` under ``cfg`` (and each grid point) into a Zarr store.
 
     Parameters
@@ -221,6 +241,8 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
     load_fn : callable, optional
         Record reader of the driver for ``load_on="client"`` (default
         :func:`wectune.waves.load_record`).
+    allow_large_grid : bool
+        Run a grid of more than :data:`MAX_GRID_POINTS` points.
 
     Returns
     -------
@@ -229,6 +251,7 @@ def run_sweep(cfg, store_path: str | os.PathLike, specs: list[str], *,
     t0 = time.perf_counter()
     if load_on not in ("worker", "client"):
         raise ConfigError(f"load_on must be 'worker' or 'client', got {load_on!r}")
+    check_grid_size(grid, allow_large_grid)
     if executor is None:
         executor = DaskExecutor()
     if load_fn is None:
@@ -262,10 +285,10 @@ def _run_locked(store_path, specs, cfgs, context, lock, *, executor, progress, f
         if not force and pending < flush_records and \
                 time.perf_counter() - last_flush < flush_seconds:
             return
+        # every group's new records in one commit (one rewrite of the store's metadata)
+        store.append([(plan.group, plan.buffer) for plan in plans if plan.buffer])
         for plan in plans:
-            if plan.buffer:
-                plan.group.append(plan.buffer)
-                plan.buffer = []
+            plan.buffer = []
         last_flush = time.perf_counter()
 
     def skip(n: int) -> None:
@@ -311,6 +334,8 @@ def _run_locked(store_path, specs, cfgs, context, lock, *, executor, progress, f
         finally:
             bar.close()
             report.elapsed_s = time.perf_counter() - t0
+            report.new_groups = [p.group.name for p in plans
+                                 if p.group.exists and p.group.name not in before]
     return report
 
 
@@ -398,11 +423,10 @@ def summarize_store(path: str | os.PathLike, group: str | None = None) -> dict:
         entry per configuration with ``parameters``, the counts, the first failures with
         their reasons and ``combinations`` (mean cwr, energy_absorbed_J, p2a
         over the records of each estimator × controller × constraint, runs with status "ok").
+        A store that holds no group yet has zero counts and no groups.
     """
     store = SweepStore(path, create=False, read_only=True)
     groups = [store.find(group)] if group is not None else store.groups()
-    if not groups:
-        raise DataError(f"{path}: the sweep store holds no results yet")
     parts = [summarize_group(store, g) for g in groups]
     return {"store": str(path),
             "records_done": sum(p["records_done"] for p in parts),
@@ -411,7 +435,99 @@ def summarize_store(path: str | os.PathLike, group: str | None = None) -> dict:
             "groups": parts}
 
 
-def open_sweep(path: str | os.PathLike, group: str | None = None, *, only_ok: bool = False):
-    """A group of a sweep store as an xarray Dataset along ``record`` (committed records)."""
+#: Per-record identity variables of a combined store: along ``record`` only.
+_IDENTITY_VARS = ("record_key", "record_source", "record_label", "record_station",
+                  "record_start_time", "record_fs_hz", "record_n_samples", "record_duration_s")
+
+
+def open_sweep(path: str | os.PathLike, group: str | None = None, *, only_ok: bool = False,
+               combine: bool | None = None):
+    """A sweep store as one xarray Dataset of its committed records (loaded in memory).
+
+    Parameters
+    ----------
+    path : path
+        The sweep store.
+    group : str, optional
+        A group's name or configuration-hash prefix: that group alone, along ``record``.
+    only_ok : bool
+        Only the records whose reading succeeded (``record_status == "ok"``).
+    combine : bool, optional
+        Without ``group``: ``None`` (default) gives the only group along ``record`` when the
+        store holds one, and every group stacked along ``param`` when it holds several;
+        ``True`` always stacks along ``param`` (length 1 for one group); ``False`` refuses a
+        store of several groups (choose one with ``group``).
+
+    Returns
+    -------
+    xr.Dataset
+        One group: dimension ``record`` (coordinate: the records' labels, made unique in
+        slot order), ``start_time`` (datetime64, NaT where unknown), the variables of
+        :mod:`wectune.pipeline.schema`; its configuration in the attributes. Stacked: a
+        ``param`` dimension whose coordinate is the group names, with the coordinates
+        ``parameters`` (the grid point as JSON) and one per grid parameter
+        (``"<estimator>.<parameter>"``, NaN where a point does not set it); the records are
+        the union over the groups, matched by content (``record_key``), a record a group
+        does not hold being NaN (fill) there; the identity variables (``record_key``,
+        ``record_source``, ``start_time`` ...) are along ``record`` only. The configurations
+        of the groups are in ``ds.attrs["groups"]`` (JSON).
+    """
     store = SweepStore(path, create=False, read_only=True)
-    return store.find(group).to_dataset(store.path, only_ok=only_ok)
+    if group is not None:
+        return store.find(group).to_dataset(store.path, only_ok=only_ok)
+    groups = store.groups()
+    if not groups:
+        raise DataError(f"{path}: the sweep store holds no results yet")
+    if len(groups) == 1 and not combine:
+        return groups[0].to_dataset(store.path, only_ok=only_ok)
+    if combine is False:
+        store.find(None)  # raises: several groups need a choice
+    return _stack_groups([g.to_dataset(store.path, only_ok=only_ok) for g in groups], groups)
+
+
+def _stack_groups(parts, groups):
+    """Group datasets stacked along ``param`` (see :func:`open_sweep`)."""
+    import xarray as xr
+
+    from wectune.pipeline.schema import make_unique
+
+    order: list[str] = []
+    identity: dict[str, dict] = {}
+    for ds in parts:
+        for i, key in enumerate(ds["record_key"].values):
+            key = str(key)
+            if key not in identity:
+                order.append(key)
+                identity[key] = {v: ds[v].values[i] for v in (*_IDENTITY_VARS, "start_time")
+                                 if v in ds.variables}
+    keyed = []
+    for ds in parts:
+        ds = ds.drop_vars([v for v in (*_IDENTITY_VARS, "start_time") if v in ds.variables])
+        ds = ds.assign_coords(record=[str(k) for k in parts[len(keyed)]["record_key"].values])
+        keyed.append(ds.drop_attrs(deep=False))
+    names = [g.name for g in groups]
+    out = xr.concat(keyed, dim=xr.DataArray(names, dims="param", name="param"), join="outer",
+                    data_vars="all", coords="minimal", compat="override",
+                    combine_attrs="drop")
+    out = out.reindex(record=order)
+    labels = make_unique([str(identity[k].get("record_label", k)) for k in order])
+    for v in (*_IDENTITY_VARS, "start_time"):
+        if all(v in identity[k] for k in order):
+            out[v] = ("record", np.array([identity[k][v] for k in order]))
+    out = out.set_coords("start_time") if "start_time" in out else out
+    out = out.assign_coords(record=labels)
+    params = [g.parameters for g in groups]
+    out = out.assign_coords(parameters=("param", [json.dumps(p, sort_keys=True)
+                                                  for p in params]))
+    keys = sorted({f"{est}.{name}" for p in params for est, kv in p.items() for name in kv})
+    for key in keys:
+        est, name = key.split(".", 1)
+        values = [p.get(est, {}).get(name, math.nan) for p in params]
+        try:
+            out = out.assign_coords({key: ("param", np.asarray(values, dtype=float))})
+        except (TypeError, ValueError):
+            out = out.assign_coords({key: ("param", np.asarray([str(v) for v in values],
+                                                               dtype=object))})
+    out.attrs["groups"] = json.dumps({g.name: g.meta for g in groups}, sort_keys=True,
+                                     default=str)
+    return out
