@@ -81,10 +81,6 @@ log = logging.getLogger(__name__)
 # reach it).
 warnings.filterwarnings("ignore", message=r"Object at .*\.partial is not recognized as a "
                         r"component of a Zarr hierarchy", category=UserWarning)
-# zarr warns that consolidated metadata is not (yet) in the Zarr 3 specification each time
-# it reads it; zarr and xarray both read it, and it is how this store commits.
-warnings.filterwarnings("ignore", message=r"Consolidated metadata is currently not part",
-                        category=UserWarning)
 
 #: Version of the store layout written here (1 and 2: stores of earlier wectune versions,
 #: refused).
@@ -149,7 +145,7 @@ def _consolidated(attrs: dict, metadata: dict) -> dict:
 
 
 def _json_bytes(doc: dict) -> bytes:
-    return json.dumps(doc, indent=1, allow_nan=False).encode()
+    return json.dumps(doc, allow_nan=False).encode()
 
 
 def _read_json(path: Path) -> dict:
