@@ -10,8 +10,8 @@ import sys
 
 import typer
 
-from wectune.cli import (bound_cmd, estimate_cmd, hydro_cmd, simulate_cmd, study_cmd, sweep_cmd,
-                         waves_cmd)
+from wectune.cli import (bound_cmd, estimate_cmd, hydro_cmd, simulate_cmd, site_cmd, study_cmd,
+                         sweep_cmd, waves_cmd)
 from wectune.cli._common import run_app
 
 app = typer.Typer(
@@ -51,7 +51,8 @@ def version() -> None:
     typer.echo(__version__)
 
 
-for _module in (hydro_cmd, waves_cmd, simulate_cmd, estimate_cmd, study_cmd, sweep_cmd, bound_cmd):
+for _module in (hydro_cmd, waves_cmd, simulate_cmd, estimate_cmd, study_cmd, sweep_cmd, bound_cmd,
+                site_cmd):
     _module.register(app)
 
 
