@@ -51,8 +51,7 @@ def _heatmap(ax, matrix, he, te, label: str, limits, annotate: str | None = None
     import matplotlib as mpl
 
     m = np.array(matrix, dtype=float)
-    cmap = mpl.colormaps["viridis"].copy()
-    cmap.set_bad("#f4f4f4")
+    cmap = mpl.colormaps["viridis"].with_extremes(bad="#f4f4f4")
     mesh = ax.pcolormesh(te, he, np.ma.masked_invalid(m), cmap=cmap, shading="flat")
     if annotate and m.size <= 400:
         # the values as text (the occurrence counts only: text is what costs time to draw)
