@@ -174,6 +174,10 @@ def test_cli_errors_are_one_line_exit_2(tmp_path, capsys):
     assert "bin width" in err(["site", str(path), "--group", "2222", "--hm0-bin", "0"])
     assert "increasing" in err(["site", str(path), "--group", "2222", "--te-edges", "5,4"])
     assert "comma-separated" in err(["site", str(path), "--group", "2222", "--te-edges", "a"])
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    assert "--out" in err(["site", str(path), "--group", "2222", "--out", str(afile)])
+    assert "--out" in err(["site", str(path), "--group", "2222", "--out", str(afile / "sub")])
     empty = tmp_path / "empty.zarr"
     from wectune.study.sweep_store import SweepStore
 

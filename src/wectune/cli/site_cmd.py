@@ -6,6 +6,7 @@ PTO rating percentiles for every estimator × controller × constraint
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Optional
 
@@ -51,8 +52,14 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         from wectune.site.assessment import site_assessment
 
-        if out is not None and out.exists() and not out.is_dir():
-            fail(f"--out {out}: exists and is not a folder")
+        if out is not None:
+            # checked before any work: a folder that can be created and written
+            try:
+                out.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                fail(f"--out {out}: cannot create the folder ({exc.strerror or exc})")
+            if not os.access(out, os.W_OK | os.X_OK):
+                fail(f"--out {out}: the folder is not writable")
         result = site_assessment(store, group, hm0_bin_m=hm0_bin, te_bin_s=te_bin,
                                  hm0_edges_m=_edges(hm0_edges, "--hm0-edges"),
                                  te_edges_s=_edges(te_edges, "--te-edges"))

@@ -47,12 +47,16 @@ def _occupied(occurrence, he, te) -> tuple[tuple, tuple]:
     return (he[rows[0]], he[rows[-1] + 1]), (te[cols[0]], te[cols[-1] + 1])
 
 
-def _heatmap(ax, matrix, he, te, label: str, limits, annotate: str | None = None):
+def _heatmap(ax, matrix, he, te, label: str | None, limits, annotate: str | None = None,
+             vrange: tuple | None = None):
+    """A matrix over the Hm0 × Te bins; its own colour bar when ``label`` is given."""
     import matplotlib as mpl
 
     m = np.array(matrix, dtype=float)
     cmap = mpl.colormaps["viridis"].with_extremes(bad="#f4f4f4")
-    mesh = ax.pcolormesh(te, he, np.ma.masked_invalid(m), cmap=cmap, shading="flat")
+    vmin, vmax = vrange if vrange is not None else (None, None)
+    mesh = ax.pcolormesh(te, he, np.ma.masked_invalid(m), cmap=cmap, shading="flat",
+                         vmin=vmin, vmax=vmax)
     if annotate and m.size <= 400:
         # the values as text (the occurrence counts only: text is what costs time to draw)
         for i, j in zip(*np.nonzero(np.isfinite(m))):
@@ -63,7 +67,9 @@ def _heatmap(ax, matrix, he, te, label: str, limits, annotate: str | None = None
     ax.set_xlim(*limits[1])
     ax.set_xlabel("Te (s)")
     ax.set_ylabel("Hm0 (m)")
-    ax.figure.colorbar(mesh, ax=ax, label=label)
+    if label is not None:
+        ax.figure.colorbar(mesh, ax=ax, label=label)
+    return mesh
 
 
 def _save(fig, path: Path) -> str:
@@ -104,14 +110,19 @@ def make_figures(result: dict, folder: Path) -> dict[str, str]:
                 ("capture_length", "capture_length_matrix_m", "capture length (m)", 1.0)):
             ncols = min(2, len(combos))
             nrows = -(-len(combos) // ncols)
-            fig = Figure(figsize=(6.0 * ncols, 4.2 * nrows))
+            fig = Figure(figsize=(5.5 * ncols + 1.0, 4.0 * nrows))
             FigureCanvasAgg(fig)
-            fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12 / nrows,
-                                top=1 - 0.12 / nrows, wspace=0.25, hspace=0.35)
+            fig.subplots_adjust(left=0.07, right=0.88, bottom=0.12 / nrows,
+                                top=1 - 0.2 / nrows, wspace=0.2, hspace=0.35)
             axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
-            for ax, c in zip(axes, combos):
-                _heatmap(ax, np.array(c[key], dtype=float) * scale, he, te, label, limits)
+            # one colour scale for the estimators of a figure: the panels compare directly
+            mats = [np.array(c[key], dtype=float) * scale for c in combos]
+            finite = np.concatenate([m[np.isfinite(m)] for m in mats])
+            vrange = (float(finite.min()), float(finite.max())) if finite.size else None
+            for ax, c, m in zip(axes, combos, mats):
+                mesh = _heatmap(ax, m, he, te, None, limits, vrange=vrange)
                 ax.set_title(f"{c['estimator']}: {label.split(' (')[0]}")
+            fig.colorbar(mesh, ax=list(axes[:len(combos)]), label=label, shrink=0.9)
             for ax in axes[len(combos):]:
                 ax.set_visible(False)
             fig.suptitle(f"{ctrl}, {con}")

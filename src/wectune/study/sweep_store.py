@@ -539,6 +539,9 @@ class SweepStore:
                 log.info("%s: removed the uncommitted group %s", self.path, entry.name)
         for name in self._groups:
             folder = self.path / name
+            if not folder.is_dir():
+                raise DataError(f"{self.path}: the folder of committed group {name} is "
+                                "missing (damaged store)")
             children = {k.split("/", 1)[1]: v for k, v in self._flat.items()
                         if k.startswith(name + "/")}
             for sub in sorted(folder.iterdir()):
