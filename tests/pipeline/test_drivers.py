@@ -91,7 +91,9 @@ def test_four_drivers_give_identical_numbers(runs, capsys):
 def test_results_and_store_share_one_schema(runs):
     study, store = runs
     check_units(study)
-    check_units(store)
+    # the store adds the records' start as a datetime64 coordinate (decoded: no units)
+    assert store["start_time"].dtype.kind == "M" and "start_time" in store.coords
+    check_units(store.drop_vars("start_time"))
     shared = set(study.data_vars) & set(store.data_vars)
     assert set(study.data_vars) - shared == set()           # nothing only the study has
     assert set(store.data_vars) - shared == {"record_stamp"}  # the store's resume stamp
