@@ -310,3 +310,30 @@ def test_a_sweep_stopped_at_any_write_step_resumes_to_the_uninterrupted_records(
         assert rep.n_lost == 0
         assert rep.n_skipped + rep.n_done + rep.n_failed == len(specs), k
         _assert_identical_records(open_sweep(store), reference)
+
+
+def test_a_flush_interrupted_while_writing_a_coordinate_is_retried_in_process(
+        tmp_path, monkeypatch, reference):
+    """Ctrl-C while the first flush writes a coordinate (its array created, its values not
+    yet written); the sweep's clean-up flush retries with the same objects and commits."""
+    path = tmp_path / "s.zarr"
+    original = zarr.Array.__setitem__
+    state = {"hit": False}
+
+    def interrupted(self, key, value):
+        if not state["hit"] and self.name.endswith("/estimator"):
+            state["hit"] = True
+            raise KeyboardInterrupt
+        return original(self, key, value)
+
+    with locking.held(path, "test") as lock:
+        grp = SweepStore(path, lock=lock).group(HASH, META)
+        batch = [_outcome(i) for i in FIRST + SECOND]
+        monkeypatch.setattr(zarr.Array, "__setitem__", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            grp.append(batch)
+        assert state["hit"]
+        monkeypatch.setattr(zarr.Array, "__setitem__", original)
+        assert grp.append(batch) == len(batch)
+    ds = SweepStore(path, create=False, read_only=True).find(None).to_dataset()
+    _assert_identical_records(ds, reference)

@@ -317,7 +317,12 @@ class SweepGroup:
 
     def _ensure_schema(self, g, names: set[str], outcome: RecordOutcome) -> None:
         """Create the arrays from a successful record; check its coordinates."""
+        committed = self.store._children(self.name)
         for name, (dims, values, attrs) in outcome.static.items():
+            if name in names and name not in committed and name not in self._known:
+                # created by a flush that did not commit (interrupted in this process):
+                # written again, not compared with what it may hold
+                g[name][...] = values.astype(object) if _is_text(g[name].dtype) else values
             if name in names:
                 stored = self._stored(g, name)
                 if stored.shape != values.shape or not _same(stored, values):
@@ -610,6 +615,11 @@ class SweepStore:
                 return g
         raise ConfigError(f"{self.path}: no group {name_or_hash!r} "
                           f"(have {', '.join(g.name for g in groups)})")
+
+    def _children(self, group: str) -> set[str]:
+        """Names of the committed arrays of ``group``."""
+        prefix = group + "/"
+        return {k[len(prefix):] for k in self._flat if k.startswith(prefix)}
 
     # -- writing ---------------------------------------------------------------------------
     def append(self, batches: Mapping[SweepGroup, list[RecordOutcome]] |
