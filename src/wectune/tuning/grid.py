@@ -41,8 +41,9 @@ DEFAULT_GRID: dict[str, dict[str, list]] = {
     "constant": {"value_rad_s": [0.5, 0.6, 0.7, 0.8, 0.9]},
 }
 
-#: Largest number of candidates a grid may hold (each runs on every training record).
-MAX_CANDIDATES = 500
+#: Largest number of candidates a grid may hold: each runs on every training record and has
+#: a group of its own in the campaign's store (the sweep's own grid limit).
+MAX_CANDIDATES = 256
 
 
 @dataclass(frozen=True)
