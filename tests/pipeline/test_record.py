@@ -95,30 +95,27 @@ def test_cwr_is_mean_power_over_width_times_wave_power(context):
     assert context.characteristic_width_m == 10.0
 
 
-def test_body_without_a_radius_has_no_cwr_but_every_other_number(context):
-    """A database that does not give a width: CWR is NaN (not a made-up width), the
-    energies are the same."""
+def test_body_without_a_radius_has_the_width_of_its_waterplane(context):
+    """A database that gives no width nor radius (a plain Capytaine dataset): its CWR refers
+    to the diameter of the circle of its waterplane area S/(rho g); the energies are the
+    same."""
+    from wectune.hydro import HydroDatabase
+
     db = context.db
-    bare = context_of(_NoRadius(db), rss=context.rss)
-    assert math.isnan(bare.characteristic_width_m)
+    ds = db.dataset.copy()
+    ds.attrs = {k: v for k, v in ds.attrs.items()
+                if k not in ("radius_m", "characteristic_width_m")}
+    bare = context_of(HydroDatabase(ds, "plain"), rss=context.rss)
+    width = 2 * math.sqrt(db.hydrostatic_stiffness_N_per_m
+                          / (db.rho_kg_m3 * db.g_m_s2 * math.pi))
+    assert bare.characteristic_width_m == pytest.approx(width, rel=1e-15)
+    assert "waterplane" in bare.characteristic_width_source
     cases = CaseSet.single(parse_estimator("const:we"), "passive", 5e5)
     rec = load_record("builtin:S1")
     a = run_record(rec, cases, context).dataset
     b = run_record(rec, cases, bare).dataset
-    assert np.isnan(b["cwr"].values).all() and np.isfinite(a["cwr"].values).all()
     np.testing.assert_array_equal(a["energy_absorbed_J"].values, b["energy_absorbed_J"].values)
-
-
-class _NoRadius:
-    """A database object that does not know the body's radius."""
-
-    def __init__(self, db):
-        self._db = db
-
-    radius_m = math.nan
-
-    def __getattr__(self, name):
-        return getattr(self._db, name)
+    np.testing.assert_allclose(b["cwr"].values, a["cwr"].values * 10.0 / width, rtol=1e-12)
 
 
 def test_a_record_fails_on_its_own_with_its_reason(context):

@@ -101,8 +101,9 @@ def _simulate(
     """Simulate the body under a PTO tuned to an estimated (or constant) wave frequency.
 
     Runs one case of the per-record pipeline, exactly as a study or a sweep runs it: the
-    same record and case give the same numbers. CWR = mean absorbed power / (2 r × wave
-    power); the wave power uses deep water unless --water-depth is given.
+    same record and case give the same numbers. CWR = mean absorbed power / (width ×
+    wave power), with the database's characteristic width (the output says which); the
+    wave power uses deep water unless --water-depth is given.
     """
     from wectune.pipeline import (CaseSet, load_context, parse_controller, parse_estimator,
                                   parse_fmax, parse_param, run_record)
@@ -124,6 +125,8 @@ def _simulate(
     result = run_record(rec, cases, ctx, timeseries=timeseries is not None)
     payload = case_payload(result.dataset, spec)
     payload["record_argument"] = record
+    payload["characteristic_width_m"] = ctx.characteristic_width_m
+    payload["characteristic_width_source"] = ctx.characteristic_width_source
     if timeseries is not None:
         from wectune.io import write_netcdf_atomic
 
@@ -147,7 +150,8 @@ def _simulate(
         f"estimator   {spec.label}   controller {ctrl}   fmax "
         f"{'none' if fmax_N is None else f'{fmax_N:g} N'}",
         f"status      {m['status']}",
-        f"CWR         {m['cwr']:.4f}",
+        f"CWR         {m['cwr']:.4f}   (width {ctx.characteristic_width_m:.4g} m: "
+        f"{ctx.characteristic_width_source})",
         f"mean power  {m['mean_power_W'] / 1e3:.2f} kW   (wave power "
         f"{m['wave_power_W_per_m'] / 1e3:.2f} kW/m)",
         f"P2A         {m['p2a']:.2f}   max force {m['max_force_N'] / 1e3:.1f} kN   "

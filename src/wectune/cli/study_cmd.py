@@ -73,8 +73,11 @@ def _study(
         typer.echo(f"wectune: note: {result.note}", err=True)
     for s in result.skipped:
         typer.echo(f"wectune: record not used: {s['record']}: {s['reason']}", err=True)
+    width_m, width_source = _width(cfg)
     if json_out:
         print_json({"folder": str(result.folder), "paths": result.paths,
+                    "characteristic_width_m": width_m,
+                    "characteristic_width_source": width_source,
                     "elapsed_s": result.elapsed_s, "sea_states": result.summary,
                     "claims": [{k: c[k] for k in ("key", "verdict", "measured")}
                                for c in result.claims],
@@ -83,7 +86,16 @@ def _study(
     verdicts = ", ".join(f"{c['key']}: {c['verdict']}" for c in result.claims)
     typer.echo(f"study written to {result.folder} in {result.elapsed_s:.1f} s")
     typer.echo(f"report: {result.paths.get('report', '(not written)')}")
+    typer.echo(f"CWR width: {width_m:.4g} m ({width_source})")
     typer.echo(f"claims: {verdicts}")
+
+
+def _width(cfg) -> tuple[float, str]:
+    """The characteristic width the study's CWR refer to, m, and where it comes from."""
+    from wectune.pipeline.context import characteristic_width, load_database_only
+
+    db = load_database_only(None if cfg.database == "shipped" else cfg.database).db
+    return characteristic_width(db, cfg.characteristic_width_m)
 
 
 def _split_inputs(inputs: list[str]) -> tuple[Path | None, list[str]]:

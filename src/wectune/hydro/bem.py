@@ -1,6 +1,12 @@
-"""Boundary-element computation of a truncated vertical cylinder in heave with Capytaine.
+"""Boundary-element computation of a body in heave with Capytaine.
 
-The hull is meshed with Capytaine's rotation-symmetric cylinder mesh (the solver then works on
+Two kinds of body: the paper's truncated vertical cylinder (:class:`CylinderSpec`,
+:func:`compute_database`) and any hull mesh a user brings in a format Capytaine reads
+(:class:`MeshSpec`, :func:`compute_mesh_database`). Both are solved by one routine
+(:func:`solve_heave`), and every database written stores the characteristic width its
+capture width ratios refer to (``characteristic_width_m`` with ``characteristic_width_source``).
+
+The cylinder's hull is meshed with Capytaine's rotation-symmetric cylinder mesh (the solver then works on
 one angular wedge, which makes a fine mesh affordable), clipped at the free surface. An interior
 lid just below the free surface removes the irregular frequencies (the first one of this body
 lies near 2.2 rad/s, inside the band of a 1.28 Hz buoy). A∞ comes from an ω = ∞ radiation solve.
@@ -9,13 +15,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
 
 from wectune.constants import GRAVITY_M_S2, RHO_SEAWATER_KG_M3
 from wectune.errors import ParameterError
-from wectune.hydro.database import DOF, HydroDatabase, _matrix, _UNITS
+from wectune.hydro.database import DOF, HydroDatabase, _matrix, _UNITS, waterplane_width_m
 
 #: The paper's body.
 PAPER_RADIUS_M = 5.0
@@ -43,9 +50,11 @@ class CylinderSpec:
     lid_depth_m: float | None = None
     rho_kg_m3: float = RHO_SEAWATER_KG_M3
     g_m_s2: float = GRAVITY_M_S2
+    width_m: float | None = None
 
     def validate(self) -> None:
         """Raise ParameterError on a non-physical value."""
+        _check_width(self.width_m)
         for name in ("radius_m", "draught_m", "mass_kg", "panel_size_m", "rho_kg_m3", "g_m_s2"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -70,6 +79,11 @@ class CylinderSpec:
         """Vertical position of the interior lid (just below the free surface), m."""
         depth = self.lid_depth_m if self.lid_depth_m is not None else 0.01 * self.draught_m
         return -float(depth)
+
+
+def _check_width(width_m: float | None) -> None:
+    if width_m is not None and not (math.isfinite(width_m) and width_m > 0):
+        raise ParameterError(f"width_m must be a positive finite width in m, got {width_m!r}")
 
 
 def default_omega_grid() -> np.ndarray:
@@ -111,6 +125,78 @@ def _check_grid(omega_rad_s: Sequence[float]) -> np.ndarray:
     return omega
 
 
+def solve_heave(body, omega_rad_s: np.ndarray, *, rho_kg_m3: float, g_m_s2: float,
+                water_depth_m: float, progress: Callable[[int, int], None] | None = None,
+                n_threads: int | None = None):
+    """Radiation and diffraction of a Capytaine body in heave on a frequency grid, and ω = ∞.
+
+    Parameters
+    ----------
+    body : capytaine.FloatingBody
+        The wetted body with a ``Heave`` dof (and a lid, if any).
+    omega_rad_s : array
+        Frequency grid, rad/s (finite, increasing).
+    rho_kg_m3, g_m_s2, water_depth_m : float
+        Water density, gravity, depth (``inf`` for deep water).
+    progress : callable(done, total), optional
+        Called after each solved problem.
+    n_threads : int, optional
+        Threads per solve (default: Capytaine's choice).
+
+    Returns
+    -------
+    xarray.Dataset
+        Capytaine's dataset (``assemble_dataset``) on the grid with ``added_mass_inf`` and the
+        heave ``hydrostatic_stiffness`` (from the hull mesh) added; no inertia yet.
+    """
+    from wectune._optional import require
+
+    cpt = require("capytaine", "bem", "a BEM computation (wectune hydro)")
+    from capytaine.io.xarray import assemble_dataset
+
+    solver = cpt.BEMSolver()
+    env = dict(rho=rho_kg_m3, g=g_m_s2, water_depth=water_depth_m)
+    problems = []
+    for w in omega_rad_s:
+        problems.append(cpt.RadiationProblem(body=body, radiating_dof=DOF, omega=float(w), **env))
+        problems.append(cpt.DiffractionProblem(body=body, wave_direction=0.0, omega=float(w),
+                                               **env))
+    total = len(problems) + 1
+    results = []
+    for i, problem in enumerate(problems):
+        results.append(solver.solve(problem, keep_details=False, n_threads=n_threads))
+        if progress is not None:
+            progress(i + 1, total)
+    inf_result = solver.solve(cpt.RadiationProblem(body=body, radiating_dof=DOF, omega=np.inf,
+                                                   **env), keep_details=False, n_threads=n_threads)
+    if progress is not None:
+        progress(total, total)
+    ds = assemble_dataset(results, hydrostatics=False, attrs=dict(solver.exportable_settings))
+    ds = ds.sel(omega=omega_rad_s, method="nearest")
+    stiffness = float(np.asarray(body.compute_hydrostatic_stiffness(
+        rho=rho_kg_m3, g=g_m_s2).sel(influenced_dof=DOF, radiating_dof=DOF).values))
+    ds["added_mass_inf"] = _matrix(inf_result.added_mass[DOF], "added_mass_inf")
+    ds["hydrostatic_stiffness"] = _matrix(stiffness, "hydrostatic_stiffness")
+    return ds
+
+
+def _finish(ds, mass_kg: float, attrs: dict, label: str) -> HydroDatabase:
+    """Units, inertia and metadata on a solved dataset, validated into a database."""
+    import capytaine as cpt
+
+    ds["inertia_matrix"] = _matrix(mass_kg, "inertia_matrix")
+    for name, units in _UNITS.items():
+        if name in ds:
+            ds[name].attrs["units"] = units
+    ds["omega"].attrs["units"] = "rad/s"
+    ds.attrs.update(attrs)
+    ds.attrs.update({"capytaine_version": cpt.__version__,
+                     "complex_convention": "exp(-i omega t) (Capytaine)",
+                     "generator": "wectune hydro"})
+    ds.attrs = {k: (str(v) if isinstance(v, bool) else v) for k, v in ds.attrs.items()}
+    return HydroDatabase.from_dataset(ds, label)
+
+
 def compute_database(spec: CylinderSpec | None = None, omega_rad_s: Sequence[float] | None = None,
                      *, progress: Callable[[int, int], None] | None = None,
                      n_threads: int | None = None) -> HydroDatabase:
@@ -131,50 +217,23 @@ def compute_database(spec: CylinderSpec | None = None, omega_rad_s: Sequence[flo
     -------
     HydroDatabase
         With A(ω), B(ω), He = Froude–Krylov + diffraction, A∞, S (from the mesh) and m, and
-        the geometry, solver settings and Capytaine version as attributes.
+        the geometry, the characteristic width (``spec.width_m``, default the diameter 2 r),
+        solver settings and Capytaine version as attributes.
     """
-    from wectune._optional import require
-
-    cpt = require("capytaine", "bem", "a BEM computation (wectune hydro)")
-    from capytaine.io.xarray import assemble_dataset
-
     spec = spec or CylinderSpec()
     spec.validate()
     omega = _check_grid(default_omega_grid() if omega_rad_s is None else omega_rad_s)
     body = make_body(spec)
-    solver = cpt.BEMSolver()
-    env = dict(rho=spec.rho_kg_m3, g=spec.g_m_s2, water_depth=spec.water_depth_m)
-    problems = []
-    for w in omega:
-        problems.append(cpt.RadiationProblem(body=body, radiating_dof=DOF, omega=float(w), **env))
-        problems.append(cpt.DiffractionProblem(body=body, wave_direction=0.0, omega=float(w),
-                                               **env))
-    total = len(problems) + 1
-    results = []
-    for i, problem in enumerate(problems):
-        results.append(solver.solve(problem, keep_details=False, n_threads=n_threads))
-        if progress is not None:
-            progress(i + 1, total)
-    inf_result = solver.solve(cpt.RadiationProblem(body=body, radiating_dof=DOF, omega=np.inf,
-                                                   **env), keep_details=False, n_threads=n_threads)
-    if progress is not None:
-        progress(total, total)
-    ds = assemble_dataset(results, hydrostatics=False, attrs=dict(solver.exportable_settings))
-    ds = ds.sel(omega=omega, method="nearest")
-    stiffness = float(np.asarray(body.compute_hydrostatic_stiffness(
-        rho=spec.rho_kg_m3, g=spec.g_m_s2).values).ravel()[0])
-    ds["added_mass_inf"] = _matrix(inf_result.added_mass[DOF], "added_mass_inf")
-    ds["hydrostatic_stiffness"] = _matrix(stiffness, "hydrostatic_stiffness")
-    ds["inertia_matrix"] = _matrix(spec.mass_kg, "inertia_matrix")
-    for name, units in _UNITS.items():
-        if name in ds:
-            ds[name].attrs["units"] = units
-    ds["omega"].attrs["units"] = "rad/s"
+    ds = solve_heave(body, omega, rho_kg_m3=spec.rho_kg_m3, g_m_s2=spec.g_m_s2,
+                     water_depth_m=spec.water_depth_m, progress=progress, n_threads=n_threads)
     nr, ntheta, nz = spec.resolution
-    ds.attrs.update({
+    width, width_source = ((spec.width_m, "given (--width-m)") if spec.width_m is not None
+                           else (2.0 * spec.radius_m, "the cylinder's diameter 2 r"))
+    attrs = {
         "title": "Hydrodynamic database of a truncated vertical cylinder in heave",
         "geometry": "truncated vertical cylinder",
         "radius_m": spec.radius_m, "draught_m": spec.draught_m, "mass_kg": spec.mass_kg,
+        "characteristic_width_m": float(width), "characteristic_width_source": width_source,
         "water_depth_m": "inf" if math.isinf(spec.water_depth_m) else spec.water_depth_m,
         "panel_size_m": spec.panel_size_m,
         "mesh_resolution_nr_ntheta_nz": f"{nr} {ntheta} {nz}",
@@ -183,11 +242,219 @@ def compute_database(spec: CylinderSpec | None = None, omega_rad_s: Sequence[flo
         "lid": int(spec.lid), "lid_z_m": spec.lid_z_m if spec.lid else "none",
         "irregular_frequency_removal": "interior lid" if spec.lid else "none",
         "hydrostatic_stiffness_source": "Capytaine, from the hull mesh",
-        "capytaine_version": cpt.__version__,
-        "complex_convention": "exp(-i omega t) (Capytaine)",
-        "generator": "wectune hydro",
-    })
-    ds.attrs = {k: (str(v) if isinstance(v, bool) else v) for k, v in ds.attrs.items()}
+    }
     label = (f"Capytaine run (r = {spec.radius_m:g} m, d = {spec.draught_m:g} m, "
              f"panel {spec.panel_size_m:g} m, lid {'on' if spec.lid else 'off'})")
-    return HydroDatabase.from_dataset(ds, label)
+    return _finish(ds, spec.mass_kg, attrs, label)
+
+
+# ---------------------------------------------------------------------------------------------
+# any body: a hull mesh from a file
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """A body given by its hull mesh, in heave (SI units).
+
+    Attributes
+    ----------
+    path : str
+        Mesh file in a format Capytaine's ``load_mesh`` reads (WAMIT ``.gdf``, Nemoh ``.mar``,
+        HAMS ``.pnl``, Hydrostar ``.hst`` natively; STL, OBJ, MSH and others with ``meshio``
+        or ``trimesh`` installed), in metres with z up and the free surface at z = 0. Panels
+        above the free surface are clipped off.
+    mass_kg : float or None
+        Body mass, kg; None: the displaced mass ρ V (a freely floating body).
+    center_of_mass_m : (x, y, z) or None
+        Centre of gravity, m; None: the centre of buoyancy. Heave alone does not depend on
+        it; it is stored with the database.
+    width_m : float or None
+        Characteristic width of the capture width ratio, m; None: the diameter of the circle
+        of the waterplane area, ``2 sqrt(S / (ρ g π))``.
+    water_depth_m : float
+        Water depth, m (``inf``: deep water).
+    lid : bool
+        Add an interior lid (Capytaine's ``generate_lid``) just below the free surface,
+        removing the irregular frequencies.
+    lid_depth_m : float or None
+        Depth of the lid below the free surface, m; None: 1 % of the draught.
+    rho_kg_m3, g_m_s2 : float
+        Water density, gravity.
+    """
+
+    path: str
+    mass_kg: float | None = None
+    center_of_mass_m: tuple[float, float, float] | None = None
+    width_m: float | None = None
+    water_depth_m: float = math.inf
+    lid: bool = True
+    lid_depth_m: float | None = None
+    rho_kg_m3: float = RHO_SEAWATER_KG_M3
+    g_m_s2: float = GRAVITY_M_S2
+
+    def validate(self) -> None:
+        """Raise ParameterError on a non-physical value."""
+        _check_width(self.width_m)
+        for name in ("rho_kg_m3", "g_m_s2"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
+        if self.mass_kg is not None and not (math.isfinite(self.mass_kg) and self.mass_kg > 0):
+            raise ParameterError(f"mass_kg must be a positive finite mass in kg, got "
+                                 f"{self.mass_kg!r}")
+        if self.center_of_mass_m is not None:
+            cog = tuple(self.center_of_mass_m)
+            if len(cog) != 3 or not all(math.isfinite(float(v)) for v in cog):
+                raise ParameterError(f"center_of_mass_m must be three finite coordinates "
+                                     f"(x, y, z) in m, got {self.center_of_mass_m!r}")
+        if self.lid_depth_m is not None and not (math.isfinite(self.lid_depth_m)
+                                                 and self.lid_depth_m > 0):
+            raise ParameterError(f"lid_depth_m must be a positive depth in m, got "
+                                 f"{self.lid_depth_m!r}")
+        if not (self.water_depth_m > 0):
+            raise ParameterError(f"water_depth_m must be positive (inf for deep water), got "
+                                 f"{self.water_depth_m!r}")
+
+
+def load_hull(path: str):
+    """The wetted part of a hull mesh file (Capytaine mesh, free surface at z = 0).
+
+    Raises
+    ------
+    DataError
+        The file is missing, its format is not one Capytaine reads here, it cannot be parsed,
+        or no panel lies below the free surface.
+    """
+    from wectune._optional import require
+    from wectune.errors import DataError
+
+    cpt = require("capytaine", "bem", "a BEM computation (wectune hydro --mesh)")
+    target = Path(path)
+    if not target.is_file():
+        raise DataError(f"{target}: mesh file not found")
+    try:
+        mesh = cpt.load_mesh(str(target))
+    except (ValueError, TypeError, OSError, IndexError, KeyError) as exc:
+        raise DataError(f"{target}: cannot be read as a mesh by Capytaine ({exc}); formats "
+                        "read natively: .gdf, .mar, .pnl, .hst; STL/OBJ/MSH and others need "
+                        "meshio or trimesh installed") from None
+    if mesh.nb_faces == 0:
+        raise DataError(f"{target}: the mesh has no panels")
+    wetted = mesh.immersed_part()
+    if wetted.nb_faces == 0:
+        raise DataError(f"{target}: no panel lies below the free surface z = 0 (the mesh "
+                        "must be in metres with z up, the free surface at z = 0)")
+    return wetted, mesh.nb_faces - wetted.nb_faces
+
+
+def make_mesh_body(spec: MeshSpec):
+    """Capytaine FloatingBody of a mesh file's wetted hull (heave dof, lid if requested),
+    and the facts of the mesh: draught, volume, centre of buoyancy, clipped panels."""
+    from wectune._optional import require
+    from wectune.errors import DataError
+
+    cpt = require("capytaine", "bem", "a BEM computation (wectune hydro --mesh)")
+    hull, n_clipped = load_hull(spec.path)
+    draught = -float(np.min(hull.vertices[:, 2]))
+    lid = None
+    lid_z = None
+    if spec.lid:
+        lid_z = -(spec.lid_depth_m if spec.lid_depth_m is not None else 0.01 * draught)
+        lid = hull.generate_lid(z=lid_z)
+        if lid.nb_faces == 0:
+            lid, lid_z = None, None
+    probe = cpt.FloatingBody(mesh=hull, dofs=cpt.rigid_body_dofs(only=[DOF]))
+    volume = float(probe.volume)
+    if not (math.isfinite(volume) and volume > 0):
+        raise DataError(f"{spec.path}: the wetted mesh encloses no positive volume "
+                        f"({volume:g} m^3): are the normals pointing into the water?")
+    buoyancy = tuple(float(v) for v in np.asarray(probe.center_of_buoyancy).ravel())
+    mass = spec.mass_kg if spec.mass_kg is not None else spec.rho_kg_m3 * volume
+    cog = (tuple(float(v) for v in spec.center_of_mass_m) if spec.center_of_mass_m is not None
+           else buoyancy)
+    body = cpt.FloatingBody(mesh=hull, lid_mesh=lid, dofs=cpt.rigid_body_dofs(only=[DOF]),
+                            center_of_mass=cog, mass=mass, name=Path(spec.path).stem)
+    facts = {"draught_m": draught, "volume_m3": volume, "center_of_buoyancy_m": buoyancy,
+             "center_of_mass_m": cog, "mass_kg": mass, "n_clipped_panels": n_clipped,
+             "lid_z_m": lid_z}
+    return body, facts
+
+
+def compute_mesh_database(spec: MeshSpec, omega_rad_s: Sequence[float] | None = None, *,
+                          progress: Callable[[int, int], None] | None = None,
+                          n_threads: int | None = None) -> HydroDatabase:
+    """Run Capytaine in heave for a body given by its hull mesh.
+
+    Parameters
+    ----------
+    spec : MeshSpec
+        Mesh file, mass, centre of gravity, width, depth and lid.
+    omega_rad_s : array, optional
+        Frequency grid in rad/s (default :func:`default_omega_grid`).
+    progress : callable(done, total), optional
+        Called after each solved problem.
+    n_threads : int, optional
+        Threads per solve.
+
+    Returns
+    -------
+    HydroDatabase
+        A(ω), B(ω), He, A∞, S from the wetted mesh, m (default ρ V), the draught, the
+        characteristic width and where it came from, the centre of gravity and of buoyancy,
+        and the mesh's file name and panel counts as attributes.
+
+    Raises
+    ------
+    DataError
+        An unreadable mesh, no wetted panel, no enclosed volume, or no waterplane (a fully
+        submerged body has no heave stiffness: the database would be refused).
+    ParameterError
+        A non-physical value in ``spec``.
+    """
+    from wectune.errors import DataError
+
+    spec.validate()
+    omega = _check_grid(default_omega_grid() if omega_rad_s is None else omega_rad_s)
+    body, facts = make_mesh_body(spec)
+    if not (spec.water_depth_m > facts["draught_m"]):
+        raise ParameterError(f"water_depth_m ({spec.water_depth_m!r}) must exceed the mesh's "
+                             f"draught ({facts['draught_m']:g} m); use inf for deep water")
+    ds = solve_heave(body, omega, rho_kg_m3=spec.rho_kg_m3, g_m_s2=spec.g_m_s2,
+                     water_depth_m=spec.water_depth_m, progress=progress, n_threads=n_threads)
+    stiffness = float(ds["hydrostatic_stiffness"].values.ravel()[0])
+    if not (stiffness > 0):
+        raise DataError(f"{spec.path}: the wetted mesh has no waterplane (heave stiffness "
+                        f"{stiffness:g} N/m): a body in heave must pierce the free surface")
+    area = stiffness / (spec.rho_kg_m3 * spec.g_m_s2)
+    if spec.width_m is not None:
+        width, width_source = spec.width_m, "given (--width-m)"
+    else:
+        width = waterplane_width_m(area)
+        width_source = (f"diameter of the circle of the waterplane area S/(rho g) = "
+                        f"{area:.4g} m^2")
+    cog, cob = facts["center_of_mass_m"], facts["center_of_buoyancy_m"]
+    attrs = {
+        "title": "Hydrodynamic database of a body in heave (mesh)",
+        "geometry": "mesh",
+        "mesh_file": Path(spec.path).name,
+        "draught_m": facts["draught_m"], "mass_kg": facts["mass_kg"],
+        "mass_source": "given (--mass)" if spec.mass_kg is not None else "displaced water rho V",
+        "displaced_volume_m3": facts["volume_m3"],
+        "center_of_mass_m": " ".join(f"{v:.9g}" for v in cog),
+        "center_of_mass_source": ("given (--cog)" if spec.center_of_mass_m is not None
+                                  else "the centre of buoyancy"),
+        "center_of_buoyancy_m": " ".join(f"{v:.9g}" for v in cob),
+        "waterplane_area_m2": area,
+        "characteristic_width_m": float(width), "characteristic_width_source": width_source,
+        "water_depth_m": "inf" if math.isinf(spec.water_depth_m) else spec.water_depth_m,
+        "n_hull_panels": int(body.mesh.nb_faces),
+        "n_clipped_panels": int(facts["n_clipped_panels"]),
+        "n_lid_panels": int(body.lid_mesh.nb_faces) if body.lid_mesh is not None else 0,
+        "lid": int(body.lid_mesh is not None),
+        "lid_z_m": facts["lid_z_m"] if facts["lid_z_m"] is not None else "none",
+        "irregular_frequency_removal": ("interior lid (Capytaine generate_lid)"
+                                        if body.lid_mesh is not None else "none"),
+        "hydrostatic_stiffness_source": "Capytaine, from the hull mesh",
+    }
+    label = f"Capytaine run of {attrs['mesh_file']} (lid {'on' if attrs['lid'] else 'off'})"
+    return _finish(ds, facts["mass_kg"], attrs, label)

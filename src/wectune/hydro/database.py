@@ -155,6 +155,19 @@ def _scalar(ds: xr.Dataset, name: str, default: float, source: str) -> float:
     return float(arr.ravel()[0])
 
 
+def _stored_width(attrs: dict, source: str) -> float:
+    """The ``characteristic_width_m`` attribute as a positive finite width, m."""
+    raw = attrs["characteristic_width_m"]
+    try:
+        value = float(np.asarray(raw, dtype=float).ravel()[0])
+    except (TypeError, ValueError, IndexError):
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise DataError(f"{source}: attribute 'characteristic_width_m' must be a positive "
+                        f"width in m, got {raw!r}")
+    return value
+
+
 def _split_infinite_frequency(ds: xr.Dataset, source: str) -> xr.Dataset:
     """Move a plain Capytaine run's ω = ∞ entry (if any) off the grid into ``added_mass_inf``."""
     if "omega" not in ds.dims or "added_mass" not in ds:
@@ -220,6 +233,8 @@ def validate_dataset(ds: xr.Dataset, source: str | os.PathLike | None = None) ->
         i = int(np.argmin(damping))
         raise DataError(f"{src}: 'radiation_damping' is negative ({damping[i]:g} N s/m at "
                         f"omega = {omega[i]:g} rad/s); irregular frequencies not removed?")
+    if "characteristic_width_m" in full.attrs:
+        _stored_width(full.attrs, src)
     if not np.iscomplexobj(ds["excitation_force"].values):
         raise DataError(f"{src}: 'excitation_force' must be complex (re/im along 'complex')")
     return full
@@ -364,6 +379,49 @@ class HydroDatabase:
         return self._attr("draught_m", math.nan)
 
     @property
+    def waterplane_area_m2(self) -> float:
+        """Waterplane area of the body from its heave hydrostatic stiffness, S / (ρ g), m²."""
+        return self.hydrostatic_stiffness_N_per_m / (self.rho_kg_m3 * self.g_m_s2)
+
+    @property
+    def characteristic_width_m(self) -> float:
+        """Width the capture width ratio refers to, m (see :meth:`characteristic_width`)."""
+        return self.characteristic_width()[0]
+
+    def characteristic_width(self) -> tuple[float, str]:
+        """The width a capture width ratio refers to, m, and where it comes from.
+
+        In order: the database's ``characteristic_width_m`` attribute (``wectune hydro``
+        stores one in every database it writes); else the diameter ``2 r`` when the database
+        gives a radius ``radius_m``; else the diameter of the circle whose area is the
+        body's waterplane area ``S / (ρ g)``, ``2 sqrt(S / (ρ g π))`` (a plain Capytaine
+        dataset).
+
+        Returns
+        -------
+        width_m : float
+            Positive and finite.
+        source : str
+            One sentence saying which rule gave the width.
+
+        Raises
+        ------
+        DataError
+            A stored ``characteristic_width_m`` that is not a positive finite number.
+        """
+        if "characteristic_width_m" in self._heave.attrs:
+            stored = _stored_width(self._heave.attrs, self.source)
+            how = self._heave.attrs.get("characteristic_width_source")
+            return stored, ("stored in the database" + (f": {how}" if how else ""))
+        radius = self.radius_m
+        if math.isfinite(radius) and radius > 0:
+            return 2.0 * radius, f"2 x radius_m of the database (r = {radius:g} m)"
+        area = self.waterplane_area_m2
+        return (waterplane_width_m(area),
+                f"diameter of the circle of the waterplane area S/(rho g) = {area:.4g} m^2 "
+                "(the database stores no width)")
+
+    @property
     def rho_kg_m3(self) -> float:
         """Water density, kg/m³."""
         return self._attr("rho", RHO_SEAWATER_KG_M3)
@@ -451,6 +509,7 @@ class HydroDatabase:
 
     def summary(self) -> dict:
         """Key figures of the database as a plain dict (SI units, names with units)."""
+        width, width_source = self.characteristic_width()
         return {
             "source": self.source,
             "natural_frequency_rad_s": self.natural_frequency_rad_s(),
@@ -458,6 +517,9 @@ class HydroDatabase:
             "added_mass_inf_kg": self.added_mass_inf_kg,
             "mass_kg": self.mass_kg,
             "radius_m": self.radius_m,
+            "characteristic_width_m": width,
+            "characteristic_width_source": width_source,
+            "waterplane_area_m2": self.waterplane_area_m2,
             "draught_m": self.draught_m,
             "water_depth_m": self.water_depth_m,
             "deep_water": bool(math.isinf(self.water_depth_m)),
@@ -478,6 +540,11 @@ class HydroDatabase:
 # --------------------------------------------------------------------------------------------
 # Dataset construction and file I/O
 # --------------------------------------------------------------------------------------------
+
+def waterplane_width_m(area_m2: float) -> float:
+    """Diameter of the circle of area ``area_m2`` (m²): ``2 sqrt(area / π)``, m."""
+    return 2.0 * math.sqrt(area_m2 / math.pi)
+
 
 def _matrix(value: float, name: str) -> xr.DataArray:
     return xr.DataArray(np.array([[float(value)]]), dims=("influenced_dof", "radiating_dof"),

@@ -11,6 +11,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from wectune.errors import ParameterError
+
 #: The database shipped with wectune (the paper's cylinder).
 SHIPPED_DATABASE = "shipped"
 #: Default relative kernel-fit tolerance of the radiation state-space.
@@ -34,8 +36,9 @@ class Context:
     radiation_rel_tol : float
         Fit tolerance ``rss`` was built with.
     characteristic_width_m : float
-        Width the capture width ratio refers to, m: the body's diameter ``2 r`` (NaN when
-        the database does not give a radius, and so NaN CWR).
+        Width the capture width ratio refers to, m (:func:`characteristic_width`).
+    characteristic_width_source : str
+        Where that width comes from (said in the CLI's and the study's output).
     """
 
     db: object
@@ -44,6 +47,7 @@ class Context:
     database_hash: str
     radiation_rel_tol: float
     characteristic_width_m: float
+    characteristic_width_source: str = ""
 
     def identity(self) -> dict:
         """What of the context determines a result's numbers (for identity keys)."""
@@ -55,20 +59,22 @@ class Context:
 _CONTEXTS: dict = {}
 
 
-def _key(database: str | os.PathLike | None, rel_tol: float) -> tuple:
+def _key(database: str | os.PathLike | None, rel_tol: float,
+         width_m: float | None = None) -> tuple:
     if database is None or str(database) == SHIPPED_DATABASE:
-        return (SHIPPED_DATABASE, rel_tol, None)
+        return (SHIPPED_DATABASE, rel_tol, None, width_m)
     path = Path(database).expanduser()
     try:
         st = path.stat()
         stamp = (st.st_size, st.st_mtime_ns)
     except OSError:
         stamp = None  # load_database reports a missing file
-    return (str(path.resolve()), rel_tol, stamp)
+    return (str(path.resolve()), rel_tol, stamp, width_m)
 
 
 def load_context(database: str | os.PathLike | None = None, *,
-                 radiation_rel_tol: float = DEFAULT_RADIATION_REL_TOL) -> Context:
+                 radiation_rel_tol: float = DEFAULT_RADIATION_REL_TOL,
+                 width_m: float | None = None) -> Context:
     """The context of a database (built once per process and database file version).
 
     Parameters
@@ -77,13 +83,18 @@ def load_context(database: str | os.PathLike | None = None, *,
         ``None`` or ``"shipped"`` for the shipped database, else a database netCDF.
     radiation_rel_tol : float
         Relative kernel-fit tolerance of the radiation state-space.
+    width_m : float or None
+        Characteristic width of the capture width ratio, m, over the database's own
+        (:func:`characteristic_width`); None: the database's.
 
     Raises
     ------
     DataError
         Missing or invalid database file.
+    ParameterError
+        A width that is not positive and finite.
     """
-    key = _key(database, float(radiation_rel_tol))
+    key = _key(database, float(radiation_rel_tol), None if width_m is None else float(width_m))
     ctx = _CONTEXTS.get(key)
     if ctx is None:
         from wectune.hydro import load_database
@@ -91,7 +102,7 @@ def load_context(database: str | os.PathLike | None = None, *,
         path = None if key[0] == SHIPPED_DATABASE else key[0]
         db = load_database(path)
         ctx = context_of(db, database=key[0], radiation_rel_tol=float(radiation_rel_tol),
-                         rss=fitted_state_space(db, float(radiation_rel_tol)))
+                         rss=fitted_state_space(db, float(radiation_rel_tol)), width_m=width_m)
         _CONTEXTS[key] = ctx
     return ctx
 
@@ -137,21 +148,42 @@ def fitted_state_space(db, rel_tol: float):
                                float(f["dt_s"]), float(f["duration_s"]))
 
 
-def characteristic_width_m(db) -> float:
-    """The width a capture width ratio refers to, m: the body's diameter 2 r (NaN when the
-    database gives no radius: no width is made up)."""
-    radius = float(getattr(db, "radius_m", math.nan))
-    return 2.0 * radius if math.isfinite(radius) and radius > 0 else math.nan
+def characteristic_width(db, width_m: float | None = None) -> tuple[float, str]:
+    """The width a capture width ratio refers to, m, and where it comes from.
+
+    ``width_m`` when given (a study's ``characteristic_width_m``); else the database's
+    (:meth:`wectune.hydro.HydroDatabase.characteristic_width`: the width it stores, else
+    ``2 r`` from its radius, else the diameter of the circle of its waterplane area
+    ``S / (ρ g)``).
+
+    Raises
+    ------
+    ParameterError
+        ``width_m`` not positive and finite.
+    """
+    if width_m is not None:
+        w = float(width_m)
+        if not (math.isfinite(w) and w > 0):
+            raise ParameterError(f"characteristic_width_m must be a positive width in m, got "
+                                 f"{width_m!r}")
+        return w, "set in the configuration (characteristic_width_m)"
+    return db.characteristic_width()
+
+
+def characteristic_width_m(db, width_m: float | None = None) -> float:
+    """The width a capture width ratio refers to, m (:func:`characteristic_width`)."""
+    return characteristic_width(db, width_m)[0]
 
 
 def context_of(db, *, database: str = "", radiation_rel_tol: float = DEFAULT_RADIATION_REL_TOL,
-               rss=None) -> Context:
-    """A context around a database object already in memory (e.g. built in a script)."""
+               rss=None, width_m: float | None = None) -> Context:
+    """A context around a database object already in memory (e.g. built in a script);
+    ``width_m`` overrides the database's characteristic width (m)."""
     if rss is None:
         from wectune.hydro import radiation_state_space
 
         rss = radiation_state_space(db, rel_tol=radiation_rel_tol)
-    width = characteristic_width_m(db)
+    width, source = characteristic_width(db, width_m)
     return Context(db=db, rss=rss, database=database or str(getattr(db, "source", "")),
                    database_hash=db.content_hash(), radiation_rel_tol=float(radiation_rel_tol),
-                   characteristic_width_m=width)
+                   characteristic_width_m=width, characteristic_width_source=source)

@@ -30,9 +30,12 @@ class ContextSpec:
 
     database: str | None = None
     radiation_rel_tol: float = DEFAULT_RADIATION_REL_TOL
+    #: characteristic width of the CWR, m, over the database's own (None: the database's)
+    width_m: float | None = None
 
     def load(self):
-        return load_context(self.database, radiation_rel_tol=self.radiation_rel_tol)
+        return load_context(self.database, radiation_rel_tol=self.radiation_rel_tol,
+                            width_m=self.width_m)
 
 
 @dataclass(frozen=True)

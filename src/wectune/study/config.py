@@ -109,6 +109,10 @@ class StudyConfig:
         The ``[bound]`` table: the constrained optima computed for every record.
     stroke_limit_m : float or None
         Stroke limit of every run's exceedance figure, m; None: the body's draught.
+    characteristic_width_m : float or None
+        Width the capture width ratio refers to, m; None: the database's (the width it
+        stores, else 2 r from its radius, else the diameter of the circle of its waterplane
+        area S/(ρg)).
     records, estimators, controllers, constraints, outputs
         The study's axes and outputs.
     source : str
@@ -130,6 +134,7 @@ class StudyConfig:
     observer: Any = None
     bound: BoundSpec | None = None
     stroke_limit_m: float | None = None
+    characteristic_width_m: float | None = None
 
     def to_dict(self) -> dict:
         """Plain-data form (JSON-able; ``fmax_N`` None for unconstrained)."""
@@ -143,6 +148,9 @@ class StudyConfig:
         data.pop("outputs")
         data.pop("name")
         data["records"] = {"block_length_s": self.records.block_length_s}
+        if data["characteristic_width_m"] is None:
+            # the database's width is part of each result's identity (its context's)
+            data.pop("characteristic_width_m")
         return data
 
     def content_hash(self) -> str:
@@ -164,7 +172,7 @@ class StudyConfig:
         from wectune.pipeline.tasks import ContextSpec
 
         return ContextSpec(None if self.database == SHIPPED_DATABASE else self.database,
-                           self.radiation_rel_tol)
+                           self.radiation_rel_tol, self.characteristic_width_m)
 
     def with_database(self, database: str) -> "StudyConfig":
         """Copy of this configuration on another hydrodynamic database (a netCDF path)."""
@@ -285,6 +293,9 @@ def _parse_study(table: dict, origin: str) -> dict:
         "water_depth_m": c.positive("water_depth_m") if "water_depth_m" in table else None,
         # absent: the body's draught
         "stroke_limit_m": c.positive("stroke_limit_m") if "stroke_limit_m" in table else None,
+        # absent: the database's width
+        "characteristic_width_m": (c.positive("characteristic_width_m")
+                                   if "characteristic_width_m" in table else None),
     }
     if not math.isfinite(out["mean_after_s"]) or out["mean_after_s"] < 0:
         raise c.error("mean_after_s", f"must be >= 0 s, got {out['mean_after_s']!r}")
