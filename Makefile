@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= study-output
 
-.PHONY: study test test-fast bench hydro clean
+.PHONY: study test test-fast bench docs hydro clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,5 +25,10 @@ test-fast: $(VENV)/.installed
 bench: $(VENV)/.installed
 	$(PY) benchmarks/run_all.py
 
+# The documentation site, built in strict mode (a warning fails it) into site/.
+docs: $(VENV)/.installed
+	$(PY) -m pip install --quiet -e '.[docs]'
+	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict -d site
+
 clean:
-	rm -rf $(VENV) .pytest_cache build *.egg-info src/*.egg-info $(OUT)
+	rm -rf $(VENV) .pytest_cache build site *.egg-info src/*.egg-info $(OUT)

@@ -105,7 +105,16 @@ class EstimatorSpec:
 
 @dataclass(frozen=True)
 class ConstraintSpec:
-    """One force limit of a case: ``fmax_N`` None means unconstrained (N)."""
+    """One force limit of a case: ``fmax_N`` None means unconstrained (N).
+
+    Attributes
+    ----------
+    name : str
+        Label on the ``constraint`` coordinate (e.g. ``"500kN"``).
+    fmax_N : float or None
+        The saturation of the PTO force (passive control) or of each of its terms (reactive
+        control), N; None (``"none"`` in a configuration): unconstrained.
+    """
 
     name: str
     fmax_N: float | None
