@@ -182,7 +182,7 @@ def sift(x: np.ndarray, max_imfs: int, library: str = "compiled",
     else:
         from wectune._optional import require
 
-        EMD = require("PyEMD", "emd", "the HHT with library='pyemd'").EMD
+        EMD = require("PyEMD", "bench", "the HHT with library='pyemd'").EMD
 
         decomposer = EMD()
         decomposer.emd(x, max_imf=max_imfs)
