@@ -31,8 +31,12 @@ def code_hash() -> str:
             h.update(str(path.relative_to(root)).encode())
             h.update(path.read_bytes())
         for name in ("numpy", "scipy", "xarray", "numba", "emd"):
-            module = sys.modules.get(name) or __import__(name)
-            h.update(f"{name}={getattr(module, '__version__', '?')}".encode())
+            try:
+                module = sys.modules.get(name) or __import__(name)
+                version = getattr(module, "__version__", "?")
+            except ImportError:  # an optional library (emd): no result used it
+                version = "not installed"
+            h.update(f"{name}={version}".encode())
         _CODE_HASH = h.hexdigest()
     return _CODE_HASH
 
