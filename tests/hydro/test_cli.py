@@ -83,6 +83,9 @@ def test_coarse_regeneration_matches_shipped_database(tmp_path, shipped_db, caps
         shipped_db.natural_frequency_rad_s(), abs=0.005)
     assert coarse.dataset.attrs["capytaine_version"]
     assert float(coarse.dataset.attrs["panel_size_m"]) == 0.5
+    # the CWR's width is stored with the database: the cylinder's diameter
+    assert coarse.characteristic_width() == (10.0, "stored in the database: the cylinder's "
+                                                   "diameter 2 r")
 
 
 def test_hydro_warns_when_mass_is_not_the_displaced_mass():
