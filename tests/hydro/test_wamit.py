@@ -93,3 +93,31 @@ def test_cli_import_writes_a_database(shipped_db, tmp_path, capsys):
         shipped_db.natural_frequency_rad_s(), rel=1e-5)
     assert main(["hydro-wamit", str(tmp_path / "nothing"), "-o", str(out), "--mass", "1"]) == 2
     assert "WAMIT file not found" in capsys.readouterr().err
+
+
+def test_cli_import_stores_the_width(shipped_db, tmp_path, capsys):
+    """Without --radius or --width-m the imported database has the waterplane circle's
+    diameter 2 sqrt(S/(rho g pi)); --width-m is stored as given."""
+    import json
+    import math
+
+    from wectune.cli import main
+    from wectune.hydro import load_database
+
+    stem = tmp_path / "cyl"
+    _export(shipped_db, stem)
+    plain, given = tmp_path / "plain.nc", tmp_path / "given.nc"
+    assert main(["hydro-wamit", str(stem), "-o", str(plain), "--mass", "3.2e5", "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    db = load_database(plain)
+    expected = 2 * math.sqrt(db.hydrostatic_stiffness_N_per_m
+                             / (db.rho_kg_m3 * db.g_m_s2 * math.pi))
+    assert payload["characteristic_width_m"] == pytest.approx(expected, rel=1e-12)
+    assert "waterplane" in payload["characteristic_width_source"]
+    assert db.dataset.attrs["characteristic_width_m"] == pytest.approx(expected, rel=1e-12)
+    assert main(["hydro-wamit", str(stem), "-o", str(given), "--mass", "3.2e5",
+                 "--width-m", "9.5"]) == 0
+    assert load_database(given).characteristic_width() == (
+        9.5, "stored in the database: given (--width-m)")
+    assert main(["hydro-wamit", str(stem), "-o", str(tmp_path / "bad.nc"), "--mass", "3.2e5",
+                 "--width-m", "0"]) == 2

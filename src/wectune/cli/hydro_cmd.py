@@ -198,6 +198,7 @@ def with_width(db, width_m: float | None):
         fail(f"--width-m must be a positive width in m, got {width_m!r}")
     width, source = ((width_m, "given (--width-m)") if width_m is not None
                      else db.characteristic_width())
+    source = source.replace(" (the database stores no width)", "")
     ds = db.dataset.copy()
     ds.attrs.update({"characteristic_width_m": float(width),
                      "characteristic_width_source": source})
