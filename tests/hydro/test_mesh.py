@@ -206,6 +206,9 @@ def _study(tmp_path, database, width_line, name, capsys):
         sel = dict(estimator="FLL", controller="passive", constraint="unconstrained")
         values = {k: float(ds[k].sel(sel).isel(record=0)) for k in ("cwr", "mean_power_W")}
         values["wave_power_W_per_m"] = float(ds["wave_power_W_per_m"].isel(record=0))
+        # results.nc says which width its CWR refer to
+        assert ds.attrs["characteristic_width_m"] == payload["characteristic_width_m"]
+        assert ds.attrs["characteristic_width_source"] == payload["characteristic_width_source"]
     return payload, values
 
 

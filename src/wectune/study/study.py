@@ -183,6 +183,8 @@ def _provenance(cfg: StudyConfig, ctx, jobs: list[Job], outcomes: dict, n_jobs: 
         "configuration": json.loads(config_to_json(cfg)),
         "database": cfg.database,
         "database_sha256": ctx.database_hash,
+        "characteristic_width_m": ctx.characteristic_width_m,
+        "characteristic_width_source": ctx.characteristic_width_source,
         "radiation_state_space": {"order": int(ctx.rss.order),
                                   "fit_error": float(ctx.rss.fit_error)},
         "records": records,
@@ -196,13 +198,15 @@ def _results_attrs(prov: dict) -> dict:
         "wectune_version": prov["wectune_version"],
         "date_utc": prov["date_utc"],
         "database_sha256": prov["database_sha256"],
+        "characteristic_width_m": prov["characteristic_width_m"],
+        "characteristic_width_source": prov["characteristic_width_source"],
         "configuration_sha256": prov["configuration_sha256"],
         "code_sha256": prov["code_sha256"],
         "git_commit": prov["git_commit"] or "",
         "configuration": json.dumps(prov["configuration"], sort_keys=True),
         "record_hashes": json.dumps({r["label"]: r["sha256"] for r in prov["records"]}),
         "conventions": "absorbed energy = integral of -f_damping * velocity dt; CWR = P/(w "
-                       "P_wave) with w the body's characteristic width (2 r); p2a = max|p|/P; "
+                       "P_wave) with w = characteristic_width_m; p2a = max|p|/P; "
                        "reactive_ratio = net reactive / absorbed",
     }
 
