@@ -496,6 +496,16 @@ def generated_pages() -> dict[str, str]:
     return pages
 
 
+def on_config(config):
+    """The API section of the navigation lists every generated API page (one per subpackage,
+    so a new subpackage appears without editing mkdocs.yml)."""
+    pages = sorted(p for p in api_pages() if p != "api/index.md")
+    for entry in config["nav"] or []:
+        if isinstance(entry, dict) and "API reference" in entry:
+            entry["API reference"] = ["api/index.md", *pages]
+    return config
+
+
 def on_files(files, config):
     for path, text in generated_pages().items():
         files.append(File.generated(config, path, content=text))
