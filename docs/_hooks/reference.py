@@ -24,7 +24,6 @@ import inspect
 import math
 import pkgutil
 import re
-import textwrap
 import typing
 from unittest import mock
 
