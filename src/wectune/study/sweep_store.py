@@ -444,6 +444,8 @@ class SweepStore:
         The store's lock, held by the caller (:func:`wectune.locking.held`). Only a writer
         holding it removes what interrupted writers left (see the module docstring).
 
+    Notes
+    -----
     Writing: :meth:`group` gives the group of a configuration, :meth:`append` commits records
     to one or several groups at once.
     """
