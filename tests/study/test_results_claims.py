@@ -73,16 +73,32 @@ def _by_key(claims):
     return {c.key: c for c in claims}
 
 
-def test_claims_agree_when_the_numbers_behave_like_the_paper(synth_study):
+def test_claims_state_paper_measured_tolerance_and_verdict(synth_study):
     claims = _by_key(evaluate_claims(synth_study))
-    assert set(claims) == {"ekf_tracks_omega_1", "fll_tracks_omega_e", "hht_uncorrelated",
-                           "hht_gain_pc", "hht_gain_rc_constrained", "narrowband_small_gain",
-                           "rc_unconstrained"}
-    assert all(c.verdict == "agrees" for c in claims.values()), \
-        {k: c.measured for k, c in claims.items()}
-    # the numbers in the text are this dataset's: S2's gain is 1.30 by construction
-    assert "max ×1.30 (S2)" in claims["hht_gain_pc"].measured
+    assert set(claims) == {"ekf_tracks_omega_1", "fll_tracks_omega_e", "hht_off_spectral",
+                           "hht_uncorrelated", "hht_gain_pc", "hht_gain_rc_constrained",
+                           "narrowband_small_gain", "rc_unconstrained"}
+    for c in claims.values():
+        d = c.as_dict()
+        assert {"paper", "measured", "tolerance", "verdict"} <= set(d)
+        assert d["tolerance"]["why"] and d["tolerance"]["kind"] in ("absolute",
+                                                                   "confidence interval")
+    # the synthetic numbers are built like the paper's: EKF 0.01 above ω1,fe, the HHT mean
+    # 25 % above it, PC gains 1.02 / 1.30 / 1.15 (mean 1.157 against the paper's 1.16)
+    for key in ("ekf_tracks_omega_1", "fll_tracks_omega_e", "hht_gain_pc",
+                "hht_gain_rc_constrained"):
+        assert claims[key].verdict == "agrees", (key, claims[key].measured_text)
+    assert claims["hht_gain_pc"].measured == pytest.approx((1.02 + 1.30 + 1.15) / 3)
+    assert "max ×1.30 (S2)" in claims["hht_gain_pc"].measured_text
     assert claims["hht_gain_pc"].numbers["gain_over_ekf"]["S1"] == pytest.approx(1.02)
+    # HHT 25.0 % above ω1,fe against the paper's 22.0 %: 3.05 points, just beyond the 3
+    assert claims["hht_off_spectral"].measured == pytest.approx(0.25)
+    assert claims["hht_off_spectral"].verdict == "agrees in direction only"
+    # the unconstrained maximum ×1.30 is far below the paper's ×2.64: direction only
+    assert claims["rc_unconstrained"].verdict == "agrees in direction only"
+    # three sea states: no confidence interval, so a correlation is not decided
+    assert claims["hht_uncorrelated"].verdict == "not evaluated"
+    assert claims["narrowband_small_gain"].verdict == "agrees in direction only"
 
 
 def test_claims_follow_the_numbers(synth_cfg):
@@ -91,11 +107,14 @@ def test_claims_follow_the_numbers(synth_cfg):
     recs = [synthetic_record(synth_cfg, s, hht_gain=0.9 if s == "S2" else None,
                              ekf_offset=0.2) for s in labels]
     claims = _by_key(evaluate_claims(stack_records(recs, labels)))
-    assert claims["ekf_tracks_omega_1"].verdict == "disagrees"
-    assert "does not reproduce" in claims["ekf_tracks_omega_1"].measured
+    # 0.2 rad/s above ω1,fe is still nearer ω1,fe than ωe,fe, but far beyond the tolerance
+    assert claims["ekf_tracks_omega_1"].verdict == "agrees in direction only"
     assert claims["hht_gain_pc"].verdict == "disagrees"
-    assert "min ×0.90" in claims["hht_gain_pc"].measured
+    assert "min ×0.90" in claims["hht_gain_pc"].measured_text
     assert claims["fll_tracks_omega_e"].verdict == "agrees"
+    recs = [synthetic_record(synth_cfg, s, ekf_offset=-0.1) for s in labels]
+    claims = _by_key(evaluate_claims(stack_records(recs, labels)))
+    assert claims["ekf_tracks_omega_1"].verdict == "disagrees"  # nearer ωe,fe on average
 
 
 def test_claims_leave_out_failed_runs_and_say_so(synth_cfg):
@@ -103,7 +122,7 @@ def test_claims_leave_out_failed_runs_and_say_so(synth_cfg):
     recs = [synthetic_record(synth_cfg, s, diverge=("HHT", "passive", "500kN") if s == "S3"
                              else None) for s in labels]
     c = _by_key(evaluate_claims(stack_records(recs, labels)))["hht_gain_pc"]
-    assert "left out (status not ok): S3" in c.measured
+    assert "left out (status not ok): S3" in c.measured_text
     assert "S3" not in c.numbers["gain_over_ekf"]
 
 
@@ -111,4 +130,5 @@ def test_claims_not_evaluated_without_the_estimator(synth_study):
     ds = synth_study.drop_sel(estimator="HHT")
     claims = _by_key(evaluate_claims(ds))
     assert claims["hht_gain_pc"].verdict == "not evaluated"
+    assert claims["hht_gain_pc"].measured is None
     assert claims["ekf_tracks_omega_1"].verdict == "agrees"

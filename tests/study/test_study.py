@@ -15,7 +15,7 @@ import pytest
 import xarray as xr
 
 from wectune.cli import main
-from wectune.study.claims import evaluate_claims
+from wectune.study.claims import VERDICTS, evaluate_claims
 from wectune.study.config import default_config
 from wectune.study.figures import FIGURE_FILES
 from wectune.study.results import check_results
@@ -98,10 +98,12 @@ def test_claims_section_comes_from_the_numbers(reduced):
                                                                    estimator="EKF"))
     assert claims["hht_gain_pc"].numbers["gain_over_ekf"]["S2"] == pytest.approx(gain_s2)
     for c in claims.values():
-        assert c.measured and c.measured in html.replace("&#x27;", "'")
-        assert c.verdict in ("agrees", "disagrees", "not evaluated")
+        assert c.measured_text and c.measured_text in html.replace("&#x27;", "'")
+        assert c.verdict in VERDICTS
     summary = json.loads((result.folder / "summary.json").read_text())
     assert [c["verdict"] for c in summary["claims"]] == [c.verdict for c in claims.values()]
+    for c in summary["claims"]:
+        assert {"paper", "measured", "tolerance", "verdict"} <= set(c)
 
 
 def test_cache_reuses_per_record_work(tmp_path):

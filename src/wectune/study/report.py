@@ -17,7 +17,8 @@ import numpy as np
 import xarray as xr
 
 from wectune.io import write_text_atomic
-from wectune.study.claims import PAPER_SEA_STATES, PAPER_TABLE1, PAPER_TABLE2, Claim
+from wectune.study.claims import (PAPER_SEA_STATES, PAPER_TABLE1, PAPER_TABLE2, VERDICTS, Claim,
+                                  sea_origin)
 from wectune.study.figures import FIGURE_CAPTIONS
 from wectune.study.results import KEY_METRICS, metric_units, table_frequencies, table_sea_states
 
@@ -27,7 +28,7 @@ color:#222;line-height:1.45}
 table{border-collapse:collapse;margin:.6em 0 1.4em;font-size:.9em}
 th,td{border:1px solid #bbb;padding:.25em .55em;text-align:right}
 th{background:#eee} td.l,th.l{text-align:left}
-.agrees{background:#e3f4e3} .disagrees{background:#fbe0e0} .not{background:#f1f1f1}
+.agrees{background:#e3f4e3} .direction{background:#fdf3d6} .disagrees{background:#fbe0e0} .not{background:#f1f1f1}
 figure{margin:1.2em 0} figure img{max-width:100%;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#444} code{background:#f4f4f4;padding:0 .2em}
 .small{font-size:.85em;color:#555}
@@ -49,24 +50,43 @@ def _table(rows: list[list[str]], left_cols: int = 1) -> str:
     return f"<table><tr>{head}</tr>{''.join(body)}</table>"
 
 
+def _fmt_figure(value) -> str:
+    if value is None:
+        return "—"
+    return f"{value:.3g}"
+
+
+def _fmt_tolerance(tol: dict) -> str:
+    if tol.get("kind") == "absolute":
+        return f"± {tol['value']:.3g}"
+    return f"{100 * tol.get('value', 0.95):.0f} % interval"
+
+
 def _claims_html(claims: list[Claim]) -> str:
-    rows = ["<tr><th class='l'>claim</th><th class='l'>paper</th><th class='l'>this run</th>"
-            "<th class='l'>verdict</th></tr>"]
+    rows = ["<tr><th class='l'>claim</th><th class='l'>figure compared</th><th>paper</th>"
+            "<th>this run</th><th>tolerance</th><th class='l'>verdict</th>"
+            "<th class='l'>detail</th></tr>"]
     for c in claims:
-        cls = {"agrees": "agrees", "disagrees": "disagrees"}.get(c.verdict, "not")
-        rows.append(f"<tr class='{cls}' id='claim-{_e(c.key)}'><td class='l'>{_e(c.statement)}"
-                    f"</td><td class='l'>{_e(c.paper)}</td><td class='l'>{_e(c.measured)}</td>"
-                    f"<td class='l'><b>{_e(c.verdict)}</b></td></tr>")
-    n_dis = sum(c.verdict == "disagrees" for c in claims)
-    n_ok = sum(c.verdict == "agrees" for c in claims)
-    lead = (f"<p>{n_ok} of {len(claims)} claims agree with this run, {n_dis} disagree"
-            + (", " + str(len(claims) - n_ok - n_dis) + " could not be evaluated"
-               if len(claims) - n_ok - n_dis else "") + ".")
-    if n_dis:
-        lead += (" <b>Where this run disagrees with the paper, the disagreement is a finding, "
+        cls = {"agrees": "agrees", "disagrees": "disagrees",
+               "agrees in direction only": "direction"}.get(c.verdict, "not")
+        rows.append(
+            f"<tr class='{cls}' id='claim-{_e(c.key)}'><td class='l'>{_e(c.statement)}</td>"
+            f"<td class='l'>{_e(c.quantity)}</td><td>{_e(_fmt_figure(c.paper))}</td>"
+            f"<td>{_e(_fmt_figure(c.measured))}</td>"
+            f"<td title='{_e(c.tolerance.get('why', ''))}'>{_e(_fmt_tolerance(c.tolerance))}"
+            f"</td><td class='l'><b>{_e(c.verdict)}</b></td>"
+            f"<td class='l small'>paper: {_e(c.paper_text)}<br>this run: {_e(c.measured_text)}"
+            f"<br>tolerance: {_e(c.tolerance.get('why', ''))}</td></tr>")
+    counts = {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
+    lead = (f"<p>Of {len(claims)} claims: {counts['agrees']} agree in direction and size, "
+            f"{counts['agrees in direction only']} agree in direction only, "
+            f"{counts['disagrees']} disagree"
+            + (f", {counts['not evaluated']} could not be evaluated"
+               if counts["not evaluated"] else "") + ".")
+    if counts["disagrees"] or counts["agrees in direction only"]:
+        lead += (" <b>Where this run differs from the paper, the difference is a finding, "
                  "not a failure of the run:</b> the paper's sea states are real Belmullet "
-                 "records, the default study uses synthetic stand-ins with the same spectral "
-                 "statistics, and the paper's estimator settings are only partly stated.")
+                 "records, and the paper's estimator settings are only partly stated.")
     return lead + "</p><table>" + "".join(rows) + "</table>"
 
 
@@ -191,6 +211,20 @@ def _status_notes(ds: xr.Dataset) -> str:
             "the tables and figures):</p><ul>" + "".join(items) + "</ul>")
 
 
+_ORIGIN = {
+    "stand-ins": "Its seas are <b>synthetic stand-ins</b> for the paper's S1–S6 (two-component "
+                 "JONSWAP spectra fitted to the paper's Tables I and II), not measured records.",
+    "records": "Its seas are <b>the records given to the study</b> (measured data), not the "
+               "paper's S1–S6.",
+    "mixed": "Its seas mix <b>synthetic stand-ins</b> for the paper's S1–S6 with <b>measured "
+             "records</b> given to the study.",
+}
+
+
+def _origin_html(ds: xr.Dataset) -> str:
+    return f"<p id='origin'>{_ORIGIN[sea_origin(ds)]}</p>"
+
+
 def _figure_html(key: str, path: str) -> str:
     data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
     return (f"<figure id='fig-{_e(key)}'><img alt='{_e(key)}' src='data:image/png;base64,{data}'>"
@@ -226,7 +260,7 @@ def render_report(ds: xr.Dataset, claims: list[Claim], figures: dict[str, str],
             f"= {int(np.prod([ds.sizes[d] for d in ('record', 'estimator', 'controller', 'constraint')]))} "
             "simulations.</p>")
     sections = [
-        f"<h1>{_e(title)}</h1>", head,
+        f"<h1>{_e(title)}</h1>", _origin_html(ds), head,
         "<h2 id='claims'>The paper's claims vs this run</h2>", _claims_html(claims),
         "<h2>Sea states (Table I)</h2>", _table(table_sea_states(ds), 2),
         "<h2>Force-spectrum frequencies and mean estimates (Table II)</h2>",
