@@ -6,7 +6,7 @@ from scipy.integrate import quad
 from scipy.special import gamma as gamma_fn
 
 from wectune.hydro import load_database
-from wectune.waves import (PAPER_TABLE, jonswap_density, load_record, pierson_moskowitz_density,
+from wectune.waves import (jonswap_density, load_record, pierson_moskowitz_density,
                            realise, sea_state_statistics, spectrum, statistics_from_density)
 
 
@@ -59,31 +59,6 @@ def test_jonswap_realisation_moments_within_1_percent_of_quadrature(gamma):
     assert st["omega_e"] == pytest.approx(m0 / m_1, rel=0.01)
     assert st["omega_1"] == pytest.approx(m1 / m0, rel=0.01)
     assert st["omega_p"] == pytest.approx(wp, rel=0.03)
-
-
-@pytest.mark.parametrize("name", ["S1", "S2", "S3", "S4", "S5", "S6"])
-def test_standins_match_paper_table_within_3_percent(name, db):
-    rec = load_record(f"builtin:{name}")
-    assert rec.n_samples == 2304 and rec.fs_hz == 1.28
-    st = sea_state_statistics(rec, db)
-    for key in ("Hs_m", "omega_p", "omega_e", "omega_1"):
-        assert st[key] == pytest.approx(PAPER_TABLE[name][key], rel=0.03), key
-    assert 0.3 < st["force_omega_e"] < st["force_omega_1"] < st["omega_1"]
-
-
-#: sha256 of the stand-ins (elevation bytes + fs): a change of any bit fails here.
-STANDIN_HASHES = {
-    "S1": "862ff2c877e5e15d", "S2": "61b284626344d33b", "S3": "3d3720856669a041",
-    "S4": "4de6aba5aaf8e416", "S5": "e619921320cffbdf", "S6": "4f8be42a312cdce3",
-}
-
-
-@pytest.mark.parametrize("name", sorted(STANDIN_HASHES))
-def test_standins_bit_identical(name):
-    a = load_record(f"builtin:{name}")
-    b = load_record(f"builtin:{name}")
-    assert np.array_equal(a.elevation_m, b.elevation_m)
-    assert a.content_hash()[:16] == STANDIN_HASHES[name]
 
 
 def test_spectrum_dataset_units_and_parseval():

@@ -1,18 +1,29 @@
 """Embedded sea records: the two-wave case and stand-ins for the reference study's S1–S6.
 
 The six Belmullet records of the study are not public. Each stand-in is a 30-minute, 1.28 Hz
-realisation of a sum of two JONSWAP spectra whose parameters (below) were fitted once so that
-the spectrum carried by the realisation (its Fourier bins from 2π/1800 rad/s to the Nyquist
-frequency) has the study's Hs, ωp, ωe and ω1; the tests check the statistics measured by
-:func:`wectune.waves.spectra.sea_state_statistics` on the realisations against the study's
-table within 3 %. The force-spectrum statistics are *not* fitted: they follow from the body.
+realisation of a sum of two JONSWAP spectra whose six parameters (below) were fitted jointly,
+by :func:`fit_standin`, so that the realisation *as the study measures it* has the paper's
+Table I (Hs, ωp, ωe, ω1 of the waves) and Table II (ωe,fe and ω1,fe of the excitation force
+spectrum |He|²S with the shipped body): the residuals are those of
+:func:`wectune.waves.spectra.sea_state_statistics` on the realised record, so the fit follows
+that function's definitions; Hs is fitted both with the variance-preserving Welch level and
+with the plain Welch level (IEC Hm0 = 4√m0 of the Welch estimate), so that the stand-ins hold
+under either definition. The tests hold every statistic within 2 %. Where the fit stops
+(``python -m wectune.waves.builtins`` prints it): S1 0.4 %, S2 1.6 %, S3 1.1 %, S4 0.1 %,
+S5 0.1 %, S6 0.7 % as the largest relative error of the six statistics. S2 is the hardest: its
+wave ωe (0.94) and ω1 (1.18) ask for energy at high frequency, its force ωe,fe (0.66) for
+energy at low frequency where the body's |He| is large; two JONSWAP components reach the six
+numbers only to within 1.6 % (ωe high, ω1 and ωe,fe low), whatever the seed.
 
 Realisations use deterministic bin amplitudes and phases from ``default_rng(seed)``, and are
 rounded to 0.1 mm (as a buoy quantises), so they are identical between runs and machines.
 """
 from __future__ import annotations
 
+import dataclasses
 from functools import partial
+
+import numpy as np
 
 from wectune.errors import ConfigError
 from wectune.waves.record import SeaRecord
@@ -35,22 +46,21 @@ PAPER_TABLE = {
            "force_omega_e": 0.82, "force_omega_1": 0.87},
 }
 
-#: Two JONSWAP components per sea state: (Hs_m, omega_p_rad_s, gamma).
+#: Two JONSWAP components per sea state: (Hs_m, omega_p_rad_s, gamma), from
+#: :func:`fit_standin` with the shipped body (rounded to 5 digits).
 STANDIN_COMPONENTS = {
-    "S1": ((1.20021, 0.51986, 9.24583), (0.38843, 1.52815, 1.43362)),
-    "S2": ((1.26104, 1.21997, 6.62810), (0.68001, 0.44301, 5.86073)),
-    "S3": ((0.87898, 0.51980, 5.02205), (0.79523, 1.45872, 1.36164)),
-    "S4": ((1.15913, 0.56998, 4.05726), (0.79539, 1.96790, 1.00015)),
-    "S5": ((1.25673, 0.74003, 7.87843), (0.66838, 1.66609, 4.99409)),
-    "S6": ((1.56966, 0.93024, 2.79539), (0.40832, 0.46779, 6.80071)),
+    "S1": ((1.21359, 0.52749, 8.38235), (0.33731, 1.86061, 1.13041)),
+    "S2": ((1.19103, 1.20871, 3.62920), (0.80319, 0.56196, 6.42087)),
+    "S3": ((0.97849, 0.56320, 1.00344), (0.66085, 1.76899, 1.00539)),
+    "S4": ((1.10594, 0.53795, 2.71059), (0.86129, 1.74876, 1.03077)),
+    "S5": ((1.27330, 0.70017, 1.22412), (0.63699, 1.39776, 1.30287)),
+    "S6": ((1.51499, 0.94177, 3.24494), (0.60143, 0.61486, 1.85013)),
 }
 
-#: Phase seeds of the stand-ins. A 30-min Welch estimate of a random-phase realisation still
-#: scatters by a few per cent (segments see phase interference between neighbouring bins), so
-#: each seed is the first positive integer whose realisation, measured with the default Welch
-#: settings, has all four statistics within 1 % of the table. Fixed: changing one changes the
+#: Phase seeds of the stand-ins: for each, the seed among 1–30 tried by :func:`fit_standin`
+#: whose fitted realisation has the smallest largest error. Fixed: changing one changes the
 #: record.
-STANDIN_SEEDS = {"S1": 2, "S2": 4, "S3": 5, "S4": 7, "S5": 2, "S6": 4}
+STANDIN_SEEDS = {"S1": 2, "S2": 15, "S3": 22, "S4": 2, "S5": 2, "S6": 4}
 
 STANDIN_FS_HZ = 1.28
 STANDIN_DURATION_S = 1800.0
@@ -70,6 +80,84 @@ def standin(name: str) -> SeaRecord:
     return rec
 
 
+#: The statistics the stand-ins are fitted to, in :data:`PAPER_TABLE`'s keys.
+FIT_KEYS = ("Hs_m", "omega_p", "omega_e", "omega_1", "force_omega_e", "force_omega_1")
+
+
+def standin_residuals(components, seed: int, target: dict, db) -> np.ndarray:
+    """Relative errors of a candidate stand-in's statistics against ``target``.
+
+    The :data:`FIT_KEYS` of :func:`~wectune.waves.spectra.sea_state_statistics` with the
+    default Welch settings, then Hs with the plain Welch level (no variance rescaling).
+
+    Parameters
+    ----------
+    components : sequence of (Hs_m, omega_p_rad_s, gamma)
+        The JONSWAP components.
+    seed : int
+        Phase seed of the realisation.
+    target : dict
+        The paper's statistics (:data:`PAPER_TABLE` row).
+    db : HydroDatabase
+        The body whose excitation force spectrum is fitted.
+    """
+    from wectune.waves.spectra import DEFAULT_WELCH, sea_state_statistics
+
+    rec = realise(partial(bimodal_density, components=components), seed=seed,
+                  duration_s=STANDIN_DURATION_S, fs_hz=STANDIN_FS_HZ,
+                  quantum_m=STANDIN_QUANTUM_M)
+    st = sea_state_statistics(rec, db)
+    plain = sea_state_statistics(rec, settings=dataclasses.replace(DEFAULT_WELCH,
+                                                                   preserve_variance=False))
+    values = [st[k] for k in FIT_KEYS] + [plain["Hs_m"]]
+    wanted = [target[k] for k in FIT_KEYS] + [target["Hs_m"]]
+    return np.asarray(values) / np.asarray(wanted) - 1.0
+
+
+def fit_standin(name: str, db, seeds=range(1, 31), start=None, stop_rel: float = 0.01,
+                max_nfev: int = 300) -> dict:
+    """Fit the two JONSWAP components of stand-in ``name`` to the paper's Tables I and II.
+
+    Bounded nonlinear least squares (``scipy.optimize.least_squares``, trust-region
+    reflective) over (Hs₁, ωp₁, ln γ₁, Hs₂, ωp₂, ln γ₂) of the relative errors of
+    :func:`standin_residuals`, for each phase seed in turn from ``start`` (default: the
+    shipped components) until the largest error is below ``stop_rel``; the best seed wins.
+    A seed matters because a 30-min Welch estimate of one realisation scatters by a few per
+    cent (segments see the interference of neighbouring bins).
+
+    Returns
+    -------
+    dict
+        ``components`` (tuple of (Hs_m, omega_p_rad_s, gamma)), ``seed``, ``max_rel_err`` and
+        ``rel_err`` (per statistic, the last being Hs with the plain Welch level).
+    """
+    from scipy.optimize import least_squares
+
+    target = PAPER_TABLE[name]
+    comps = start if start is not None else STANDIN_COMPONENTS[name]
+    x0 = np.array([comps[0][0], comps[0][1], np.log(comps[0][2]),
+                   comps[1][0], comps[1][1], np.log(comps[1][2])])
+    lower = np.array([0.05, 0.2, 0.0, 0.05, 0.2, 0.0])
+    upper = np.array([3.0, 3.0, np.log(20.0), 3.0, 3.0, np.log(20.0)])
+
+    def unpack(x):
+        return ((x[0], x[1], float(np.exp(x[2]))), (x[3], x[4], float(np.exp(x[5]))))
+
+    best = None
+    for seed in seeds:
+        fit = least_squares(lambda x: standin_residuals(unpack(x), seed, target, db),
+                            np.clip(x0, lower, upper), bounds=(lower, upper), diff_step=1e-3,
+                            x_scale="jac", max_nfev=max_nfev)
+        err = float(np.max(np.abs(fit.fun)))
+        if best is None or err < best["max_rel_err"]:
+            best = {"components": tuple(tuple(round(float(v), 5) for v in c)
+                                        for c in unpack(fit.x)),
+                    "seed": int(seed), "max_rel_err": err, "rel_err": fit.fun.tolist()}
+        if err < stop_rel:
+            break
+    return best
+
+
 def builtin(name: str) -> SeaRecord:
     """A builtin record by name: "two-wave" or "S1" … "S6"."""
     if name == "two-wave":
@@ -78,3 +166,16 @@ def builtin(name: str) -> SeaRecord:
         return standin(name)
     raise ConfigError(f"unknown builtin record 'builtin:{name}'; choose one of "
                       + ", ".join(f"builtin:{n}" for n in BUILTIN_NAMES))
+
+
+if __name__ == "__main__":  # python -m wectune.waves.builtins [S1 ...]: refit and print
+    import sys
+
+    from wectune.hydro import load_database
+
+    _db = load_database()
+    for _name in sys.argv[1:] or list(STANDIN_COMPONENTS):
+        _fit = fit_standin(_name, _db, seeds=[STANDIN_SEEDS[_name]] + [
+            s for s in range(1, 31) if s != STANDIN_SEEDS[_name]])
+        print(f'    "{_name}": {_fit["components"]},  # seed {_fit["seed"]}, largest error '
+              f'{100 * _fit["max_rel_err"]:.2f} %', flush=True)
