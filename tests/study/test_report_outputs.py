@@ -49,7 +49,18 @@ def test_every_figure_is_drawn_and_the_report_embeds_them(synth_study, tmp_path)
     srcs = re.findall(r"src='([^']*)'", html)
     assert len(srcs) == len(FIGURE_FILES) and all(s.startswith("data:image/png;base64,")
                                                   for s in srcs)
-    assert "href=" not in html and "http" not in html
+    # no external resource: no link element, no src or href leaving the file (outside the
+    # inlined plotly.js, whose own strings the browser test covers: it sees no request)
+    # plotly.js inline (run after the load event) and the drawing code
+    assert html.count("<script type='text/plain' id='plotly-js'>") == 1
+    assert html.count("<script>") == 1
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", html, flags=re.S)
+    assert "<link" not in markup.lower()
+    assert not re.search(r"""(src|href)\s*=\s*['"]?\s*(https?:|//|file:)""", markup, re.I)
+    hrefs = re.findall(r"href='([^']*)'", markup)
+    assert hrefs and all(h.startswith("#") for h in hrefs)
+    ids = set(re.findall(r"id='([^']*)'", html))
+    assert {h[1:] for h in hrefs} <= ids  # every anchor lands
     assert "id='claims'" in html and "12.3 s" in html
     for c in claims:
         assert f"id='claim-{c.key}'" in html
@@ -153,3 +164,37 @@ def test_abandoned_and_stale_staging_folders_are_removed(tmp_path):
     assert "removed" in run.note and stale.name in run.note
     assert unmarked.exists() and elsewhere.exists() and other_out.exists()
     assert users.read_text() == "mine"
+
+
+def _hebrides_like(synth_cfg, n=48):
+    """A study of ``n`` records with the Hebrides files' label form (numbers synthetic)."""
+    from tests.study.synthetic import synthetic_record
+    from wectune.study.results import stack_records
+
+    labels = [f"buoy}}2005-07-{1 + i // 48:02d}T{(i % 48) // 2:02d}h{30 * (i % 2):02d}Z"
+              for i in range(n)]
+    recs = [synthetic_record(synth_cfg, ("S1", "S2", "S3")[i % 3]) for i in range(n)]
+    for r, label in zip(recs, labels):
+        r["record_source"] = ((), f"/data/{label}.raw")
+    return stack_records(recs, labels), labels
+
+
+def test_record_labels_do_not_overlap_with_48_records(synth_cfg):
+    """The record axis of the bar charts: 48 labels, none overlapping its neighbour."""
+    from wectune.study import figures
+
+    ds, labels = _hebrides_like(synth_cfg)
+    fig, ax = figures._figure(size=(figures._width_in(len(labels)), 4.5))
+    figures._bars(ax[0, 0], ds, "cwr", labels, "CWR (–)", controller="passive",
+                  constraint="500kN")
+    renderer = fig.canvas.get_renderer()
+    fig.canvas.draw()
+    boxes = [t.get_window_extent(renderer) for t in ax[0, 0].get_xticklabels()]
+    assert len(boxes) == 48
+    for a, b in zip(boxes, boxes[1:]):
+        assert a.x1 <= b.x0 + 0.5, (a, b)       # apart along the axis
+    fig_box = fig.bbox
+    assert all(b.y0 >= fig_box.y0 - 0.5 for b in boxes)  # inside the figure
+    # and the report's tables carry the records as rows (no table grows with them sideways)
+    html = render_report(ds, evaluate_claims(ds), {}, {"study_name": "x"})
+    assert "Its seas are <b>the records given to the study</b>" in html

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -17,6 +18,9 @@ from matplotlib.figure import Figure
 from wectune.io import atomic_path
 
 LAYOUT = "tight"
+#: Above this many records, bars become markers (a bar a few pixels wide says nothing) and
+#: legends of records become colour bars.
+MANY_RECORDS = 12
 _STYLES = {"ekf": dict(color="tab:blue", ls="--"), "fll": dict(color="tab:red", ls="-"),
            "hht": dict(color="black", ls="-."), "constant": dict(color="tab:green", ls=":")}
 
@@ -54,17 +58,27 @@ def spectra_figure(spectra: dict[str, xr.Dataset], variable: str, path: Path,
     items = [(k, v) for k, v in spectra.items() if k not in exclude and variable in v]
     if not items:
         return None
+    many = len(items) > MANY_RECORDS
     fig, ax = _figure()
     ax = ax[0, 0]
-    for label, sp in items:
-        ax.plot(sp["omega"].values, sp[variable].values, label=label)
+    # many records: colours in record order and a colour bar instead of a legend that would
+    # cover the plot (the records' names are in the tables)
+    cmap = matplotlib.colormaps["viridis"]
+    for i, (label, sp) in enumerate(items):
+        ax.plot(sp["omega"].values, sp[variable].values, label=label, lw=0.8 if many else 1.5,
+                **({"color": cmap(i / max(len(items) - 1, 1))} if many else {}))
     units = items[0][1][variable].attrs.get("units", "")
     what = "wave elevation" if variable == "wave_spectrum" else "excitation force"
     ax.set_xlabel("ω (rad/s)")
     ax.set_ylabel(f"S(ω) ({units})")
     ax.set_title(f"Spectral density of the {what}")
     ax.set_xlim(0.0, 2.5)
-    ax.legend(ncol=2, fontsize="small")
+    if many:
+        sm = matplotlib.cm.ScalarMappable(cmap=cmap, norm=matplotlib.colors.Normalize(
+            1, len(items)))
+        fig.colorbar(sm, ax=ax, label=f"record, in order ({items[0][0]} … {items[-1][0]})")
+    else:
+        ax.legend(ncol=2, fontsize="small")
     ax.grid(alpha=0.3)
     return _save(fig, path)
 
@@ -137,15 +151,42 @@ def _ok(ds: xr.Dataset, name: str, **sel) -> xr.DataArray:
     return ds[name].sel(**sel).where(ds["status"].sel(**sel) == "ok")
 
 
+def _width_in(n_records: int, base_in: float = 8.0) -> float:
+    """Figure width (inches) that leaves each record label about 0.22 in (16 pt)."""
+    return float(min(max(base_in, 0.22 * n_records + 1.5), 16.0))
+
+
+def _record_ticks(ax, seas: list[str]) -> None:
+    """Record labels on the x axis, turned and shrunk as their number grows, so that 50
+    labels stay apart (long labels are cut at 28 characters; the full names are in the
+    tables)."""
+    x = np.arange(len(seas))
+    labels = [s if len(s) <= 28 else s[:27] + "…" for s in seas]
+    n = len(seas)
+    if n <= 6:
+        ax.set_xticks(x, labels)
+    elif n <= MANY_RECORDS:
+        ax.set_xticks(x, labels, rotation=30, ha="right", fontsize="small")
+    else:
+        ax.set_xticks(x, labels, rotation=90, fontsize=6.5)
+    ax.set_xlim(-0.6, n - 0.4)
+
+
 def _bars(ax, ds: xr.Dataset, name: str, seas: list[str], ylabel: str, **sel) -> None:
     ests = [str(e) for e in ds["estimator"].values]
     width = 0.8 / max(len(ests), 1)
     x = np.arange(len(seas))
+    many = len(seas) > MANY_RECORDS
     for i, est in enumerate(ests):
         vals = _ok(ds, name, estimator=est, **sel).sel(record=seas).values
-        ax.bar(x + (i - (len(ests) - 1) / 2) * width, vals, width, label=est,
-               color=_style(ds, est).get("color"))
-    ax.set_xticks(x, seas)
+        style = _style(ds, est)
+        if many:
+            ax.plot(x, vals, marker="o", ms=3.5, lw=0.6, alpha=0.85, label=est,
+                    color=style.get("color"), ls=style.get("ls", "-"))
+        else:
+            ax.bar(x + (i - (len(ests) - 1) / 2) * width, vals, width, label=est,
+                   color=style.get("color"))
+    _record_ticks(ax, seas)
     ax.set_xlabel("sea state")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3, axis="y")
@@ -161,7 +202,7 @@ def cwr_pc_figure(ds: xr.Dataset, seas: list[str], constraint: str, path: Path) 
     """CWR under passive control per estimator and sea state."""
     if "passive" not in ds["controller"].values or not seas:
         return None
-    fig, ax = _figure()
+    fig, ax = _figure(size=(_width_in(len(seas)), 4.5))
     _bars(ax[0, 0], ds, "cwr", seas, "CWR (–)", controller="passive", constraint=constraint)
     ax[0, 0].set_title(f"Capture width ratio, passive control ({_constraint_title(ds, constraint)})")
     return _save(fig, path)
@@ -172,7 +213,7 @@ def pc_rating_figure(ds: xr.Dataset, seas: list[str], constraint: str,
     """Passive control: PTO rating (peak-to-average power) and maximum PTO force."""
     if "passive" not in ds["controller"].values or not seas:
         return None
-    fig, axes = _figure(2, 1, size=(8.0, 7.0))
+    fig, axes = _figure(2, 1, size=(_width_in(len(seas)), 7.5))
     sel = dict(controller="passive", constraint=constraint)
     _bars(axes[0, 0], ds, "p2a", seas, "peak-to-average power (–)", **sel)
     axes[0, 0].set_title(f"(a) PTO rating, passive control ({_constraint_title(ds, constraint)})")
@@ -188,7 +229,9 @@ def cwr_rc_figure(ds: xr.Dataset, seas: list[str], constraints: list[str],
     """CWR under reactive control, one panel per constraint case."""
     if "reactive" not in ds["controller"].values or not seas or not constraints:
         return None
-    fig, axes = _figure(len(constraints), 1, size=(8.0, 3.6 * len(constraints)))
+    fig, axes = _figure(len(constraints), 1, size=(_width_in(len(seas)),
+                                                    (3.6 if len(seas) <= 6 else 4.2)
+                                                    * len(constraints)))
     for i, k in enumerate(constraints):
         _bars(axes[i, 0], ds, "cwr", seas, "CWR (–)", controller="reactive", constraint=k)
         axes[i, 0].set_title(f"({chr(97 + i)}) CWR, reactive control, {_constraint_title(ds, k)}")
@@ -201,7 +244,12 @@ def rc_rating_figure(ds: xr.Dataset, seas: list[str], constraints: list[str],
     (bottom), one column per constraint case."""
     if "reactive" not in ds["controller"].values or not seas or not constraints:
         return None
-    fig, axes = _figure(2, len(constraints), size=(6.0 * len(constraints), 7.0))
+    wide = len(seas) > MANY_RECORDS
+    fig, axes = _figure(2 * len(constraints) if wide else 2, 1 if wide else len(constraints),
+                        size=((_width_in(len(seas)), 3.8 * 2 * len(constraints)) if wide
+                              else (6.0 * len(constraints), 7.0)))
+    if wide:  # one column: the rating panels need the page's width for their labels
+        axes = axes.reshape(len(constraints), 2).T
     for j, k in enumerate(constraints):
         sel = dict(controller="reactive", constraint=k)
         _bars(axes[0, j], ds, "p2a", seas, "peak-to-average power (–)", **sel)
@@ -265,7 +313,8 @@ def bound_figure(ds: xr.Dataset, seas: list[str], path: Path) -> str | None:
         return None
     bset = str(ds["bound_set"].values[0])
     panels = [(str(c), str(k)) for c in ds["controller"].values for k in ds["constraint"].values]
-    fig, axes = _figure(len(panels), 1, size=(8.0, 3.2 * len(panels)))
+    fig, axes = _figure(len(panels), 1, size=(_width_in(len(seas)),
+                                              (3.2 if len(seas) <= 6 else 4.0) * len(panels)))
     for ax, (c, k) in zip(axes[:, 0], panels):
         ests = [str(e) for e in ds["estimator"].values]
         width = 0.8 / max(len(ests), 1)
@@ -274,10 +323,14 @@ def bound_figure(ds: xr.Dataset, seas: list[str], path: Path) -> str | None:
             sel = dict(estimator=est, controller=c, constraint=k)
             vals = (ds["fraction_of_bound"].sel(bound_set=bset, **sel)
                     .where(ds["status"].sel(**sel) == "ok").sel(record=seas).values)
-            ax.bar(x + (i - (len(ests) - 1) / 2) * width, vals, width, label=est,
-                   color=_style(ds, est).get("color"))
+            if len(seas) > MANY_RECORDS:
+                ax.plot(x, vals, marker="o", ms=3.5, lw=0.6, label=est,
+                        color=_style(ds, est).get("color"))
+            else:
+                ax.bar(x + (i - (len(ests) - 1) / 2) * width, vals, width, label=est,
+                       color=_style(ds, est).get("color"))
         ax.axhline(1.0, color="k", lw=0.8)
-        ax.set_xticks(x, seas, rotation=30 if len(seas) > 6 else 0, fontsize="small")
+        _record_ticks(ax, seas)
         ax.set_ylabel("P̄ / P̄ optimum (–)")
         limit = "2 Fmax" if c == "reactive" else "Fmax"
         ax.set_title(f"{c} control, {_constraint_title(ds, k)}: optimum with |fp| ≤ {limit}"
@@ -304,7 +357,51 @@ def _estimator_column(axes, ds: xr.Dataset, d: xr.Dataset, label: str, rows, kee
     axes[-1].set_xlabel("time (s)")
 
 
+def summary_figure(ds: xr.Dataset, two_wave: str, path: Path) -> str | None:
+    """The answer in one figure: the energy gain of HHT tuning over EKF and FLL tuning, per
+    controller (constrained case), each sea state a dot and the mean a bar, beside the
+    paper's average gains."""
+    from wectune.study.claims import _View
+
+    view = _View(ds, two_wave)
+    if None in [view.est(m) for m in ("hht", "ekf", "fll")] or not view.seas:
+        return None
+    k = view.constrained or view.unconstrained
+    controllers = [str(c) for c in ds["controller"].values]
+    paper = {("passive", "ekf"): 1.16, ("passive", "fll"): 1.16,
+             ("reactive", "ekf"): 1.13, ("reactive", "fll"): 1.23}
+    fig, ax = _figure(size=(8.0, 3.6))
+    ax = ax[0, 0]
+    ticks, names = [], []
+    for i, c in enumerate(controllers):
+        for j, over in enumerate(("ekf", "fll")):
+            g, _ = view.gains(c, k, over)
+            xpos = 3 * i + j
+            vals = np.array(list(g.values()))
+            color = _STYLES[over]["color"]
+            if vals.size:
+                ax.bar(xpos, vals.mean(), 0.7, color=color, alpha=0.35,
+                       label=f"over {over.upper()}: mean of this run" if i == 0 else None)
+                ax.plot(np.full(vals.size, xpos), vals, "o", ms=3, color=color)
+            if (c, over) in paper:
+                ax.plot([xpos - 0.35, xpos + 0.35], [paper[(c, over)]] * 2, color="k",
+                        lw=2, label="paper's average" if i == 0 and j == 0 else None)
+            ticks.append(xpos)
+            names.append(f"{c}\nHHT / {over.upper()}")
+    ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(min(0.9, lo if lo > 0 else 0.9), max(hi, 1.3))  # the gains, not the zero
+    ax.set_xticks(ticks, names, fontsize="small")
+    ax.set_ylabel("energy gain E_HHT / E_other (–)")
+    ax.set_title(f"Energy of HHT tuning over EKF / FLL tuning, {_constraint_title(ds, k)}; "
+                 "dots: sea states", fontsize="medium")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize="small", loc="upper left")
+    return _save(fig, path)
+
+
 FIGURE_FILES = {
+    "summary": "fig00_summary_gain.png",
     "wave_spectra": "fig01_wave_spectra.png",
     "force_spectra": "fig02_force_spectra.png",
     "two_wave": "fig03_two_wave_estimates.png",
@@ -319,6 +416,10 @@ FIGURE_FILES = {
 }
 
 FIGURE_CAPTIONS = {
+    "summary": "Energy absorbed with HHT tuning over that with EKF or FLL tuning: bars the "
+               "mean over the sea states, dots each sea state, black lines the paper's "
+               "averages (×1.16 for passive control; ×1.13 and ×1.23 for constrained reactive "
+               "control).",
     "wave_spectra": "Wave spectra of the sea states (Welch; the two-wave case, two lines, is "
                     "left out).",
     "force_spectra": "Excitation force spectra |He(ω)|² S(ω) of the sea states.",
@@ -382,6 +483,7 @@ def make_figures(ds: xr.Dataset, spectra: dict[str, xr.Dataset],
     # density: the spectra figures show the sea states (as the paper's do) when there are any.
     lines = (two_wave,) if any(k != two_wave for k in spectra) else ()
     jobs = {
+        "summary": (summary_figure, ds, two_wave, f["summary"]),
         "wave_spectra": (spectra_figure, spectra, "wave_spectrum", f["wave_spectra"], lines),
         "force_spectra": (spectra_figure, spectra, "force_spectrum", f["force_spectra"], lines),
         "two_wave": (two_wave_figure, ds, details.get(two_wave), f["two_wave"]),

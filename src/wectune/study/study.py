@@ -149,8 +149,6 @@ def _git_commit() -> str | None:
 
 def _provenance(cfg: StudyConfig, ctx, jobs: list[Job], outcomes: dict, n_jobs: int,
                 elapsed_s: float, started: str, configuration_key: str) -> dict:
-    import importlib.metadata as md
-
     from wectune import __version__
     from wectune.pipeline.identity import code_hash
 
@@ -163,12 +161,9 @@ def _provenance(cfg: StudyConfig, ctx, jobs: list[Job], outcomes: dict, n_jobs: 
                         "source": o.info.get("record_source"), "sha256": o.key,
                         "duration_s": o.info.get("record_duration_s"),
                         "fs_hz": o.info.get("record_fs_hz"), "cached": o.cached})
-    packages = {}
-    for name in ("numpy", "scipy", "xarray", "numba", "netCDF4", "emd", "matplotlib"):
-        try:
-            packages[name] = md.version(name)
-        except md.PackageNotFoundError:
-            pass
+    from wectune.study.report import package_versions
+
+    packages = package_versions()
     return {
         "study_name": cfg.name,
         "wectune_version": __version__,
@@ -329,8 +324,8 @@ def _write_outputs(cfg, ctx, work: list[Job], outcomes: dict, folder: Path, jobs
     claims = evaluate_claims(ds, two_wave=cfg.outputs.two_wave)
     paths: dict = {}
     figures: dict = {}
+    details = {job.task.label: o.detail for job, o in ok if o.detail is not None}
     if cfg.outputs.figures:
-        details = {job.task.label: o.detail for job, o in ok if o.detail is not None}
         figures = make_figures(ds, {}, details, folder / "figures",
                                two_wave=cfg.outputs.two_wave,
                                window_s=cfg.outputs.timeseries_window_s, executor=executor)
@@ -359,7 +354,9 @@ def _write_outputs(cfg, ctx, work: list[Job], outcomes: dict, folder: Path, jobs
         # the report's run time covers everything up to the report itself
         prov["elapsed_s"] = time.perf_counter() - start
         paths["report"] = write_report(folder / "report.html", ds, claims, figures, prov,
-                                       skipped)
+                                       skipped, details=details,
+                                       two_wave=cfg.outputs.two_wave,
+                                       window_s=cfg.outputs.timeseries_window_s)
     prov["elapsed_s"] = time.perf_counter() - start
     # provenance.json last: its presence marks the folder as a complete run
     write_text_atomic(folder / run_folders.MARKER,
