@@ -358,7 +358,10 @@ _REF_NAME = {"force_omega_1": "ω1,fe", "force_omega_e": "ωe,fe"}
 
 def _constraint_label(ds: xr.Dataset, k: str) -> str:
     fmax = float(ds["fmax_N"].sel(constraint=k)) if "fmax_N" in ds.coords else np.nan
-    return f"{k} (unconstrained)" if not np.isfinite(fmax) else f"{k} (|f| ≤ {fmax / 1e3:.0f} kN)"
+    if not np.isfinite(fmax):
+        return k if "unconstrained" in k.lower() else f"{k} (unconstrained)"
+    limit = f"|f| ≤ {fmax / 1e3:.0f} kN"
+    return k if k.replace(" ", "").lower() == f"{fmax / 1e3:.0f}kn" else f"{k} ({limit})"
 
 
 def _ok_values(ds: xr.Dataset, name: str, seas: list[str], **sel) -> np.ndarray:
