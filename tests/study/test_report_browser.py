@@ -131,8 +131,13 @@ _DRAW_ALL = """
 (async () => {
   const t0 = performance.now();
   await window.wectuneDrawAll();
-  return {drawn: document.querySelectorAll('div.plot.js-plotly-plot').length,
-          ms: performance.now() - t0};
+  const ms = performance.now() - t0;
+  const plots = Array.from(document.querySelectorAll('div.plot'));
+  // a drawn plot shows its data: markers or a line with a path, not an empty frame
+  const empty = plots.filter(p => !p.querySelector(
+      '.scatterlayer path.point, .scatterlayer path.js-line[d]')).map(p => p.id);
+  return {drawn: document.querySelectorAll('div.plot.js-plotly-plot').length, empty: empty,
+          ms: ms};
 })()
 """
 
@@ -163,6 +168,7 @@ def _assert_renders(info: dict, tmp_path, shot: str) -> None:
     assert info["n_images"] > 5 and info["broken_images"] == []
     assert info["n_anchors"] > 10 and info["dangling_anchors"] == []
     assert info["n_plots"] >= 3 and info["drawn"]["drawn"] == info["n_plots"]
+    assert info["drawn"]["empty"] == []
     # nothing runs off the page: tables scroll inside their own box
     assert info["scroll_width"] <= info["inner_width"]
     png = (tmp_path / f"{shot}.png").read_bytes()

@@ -43,7 +43,7 @@ SCIENTIFIC_PACKAGES = ("numpy", "scipy", "xarray", "pandas", "numba", "llvmlite"
                        "distributed", "zarr", "clarabel", "osqp", "scs", "filterpy")
 
 #: Most points of one line of an interactive time series (longer series are strided).
-MAX_TRACE_POINTS = 4000
+MAX_TRACE_POINTS = 2500
 
 _CSS = """
 body{font-family:system-ui,sans-serif;max-width:1150px;margin:1.5em auto;padding:0 1em;
@@ -106,6 +106,8 @@ class ReportContext:
     two_wave: str = "two-wave"
     #: start and length (s) of the time window the time series open on
     window_s: tuple[float, float] = (600.0, 120.0)
+    _ok_cache: dict = field(default_factory=dict, repr=False)
+    _index: dict = field(default_factory=dict, repr=False)
 
     @property
     def origin(self) -> str:
@@ -117,6 +119,24 @@ class ReportContext:
 
     def claim(self, key: str) -> Claim | None:
         return next((c for c in self.claims if c.key == key), None)
+
+    def ok_values(self, name: str, seas: list[str], **sel) -> np.ndarray:
+        """``name`` over ``seas`` at one estimator × controller × constraint, NaN where the
+        run's status is not ok (numpy arrays built once: indexing them, not xarray, keeps the
+        report's tables to milliseconds)."""
+        dims = ("record", "estimator", "controller", "constraint")
+        if name not in self._ok_cache:
+            ok = self.ds["status"].transpose(*dims).values == "ok"
+            values = self.ds[name].transpose(*dims).values.astype(float)
+            self._ok_cache[name] = np.where(ok, values, np.nan)
+        if not self._index:
+            self._index.update({d: {str(v): i for i, v in enumerate(self.ds[d].values)}
+                                for d in dims})
+        ix = self._index
+        return self._ok_cache[name][[ix["record"][s] for s in seas],
+                                    ix["estimator"][str(sel["estimator"])],
+                                    ix["controller"][str(sel["controller"])],
+                                    ix["constraint"][str(sel["constraint"])]]
 
 
 @dataclass
@@ -337,8 +357,10 @@ def _estimates_section(ctx: ReportContext) -> Section:
                                         " rad/s<extra>" + _e(e) + "</extra>"})
     plot = ""
     if seas:
-        lo = float(np.nanmin([np.nanmin(t["x"] + t["y"]) for t in traces if t["x"]] or [0.3]))
-        hi = float(np.nanmax([np.nanmax(t["x"] + t["y"]) for t in traces if t["x"]] or [1.2]))
+        both = np.concatenate([ds[r].sel(record=seas).values for r in _REFERENCE.values()]
+                              + [ds["omega_hat_mean"].sel(record=seas).values.ravel()])
+        both = both[np.isfinite(both)]
+        lo, hi = (float(both.min()), float(both.max())) if both.size else (0.3, 1.2)
         traces.append({"type": "scatter", "mode": "lines", "name": "estimate = spectral",
                        "x": [lo, hi], "y": [lo, hi], "line": {"color": "#999", "dash": "dot"},
                        "hoverinfo": "skip"})
@@ -364,11 +386,6 @@ def _constraint_label(ds: xr.Dataset, k: str) -> str:
     return k if k.replace(" ", "").lower() == f"{fmax / 1e3:.0f}kn" else f"{k} ({limit})"
 
 
-def _ok_values(ds: xr.Dataset, name: str, seas: list[str], **sel) -> np.ndarray:
-    v = ds[name].sel(**sel).where(ds["status"].sel(**sel) == "ok").sel(record=seas).values
-    return np.asarray(v, dtype=float)
-
-
 def _energy_section(ctx: ReportContext) -> Section:
     ds, view = ctx.ds, ctx.view
     seas = view.seas or _sea_rows(ctx)
@@ -378,7 +395,7 @@ def _energy_section(ctx: ReportContext) -> Section:
         for k in ds["constraint"].values:
             means, cells = [], []
             for e in ests:
-                v = _ok_values(ds, "cwr", seas, estimator=e, controller=c, constraint=k)
+                v = ctx.ok_values("cwr", seas, estimator=e, controller=c, constraint=k)
                 ok = np.isfinite(v)
                 means.append(float(v[ok].mean()) if ok.any() else np.nan)
                 failed = int(np.sum(~ok))
@@ -441,7 +458,7 @@ def _pto_section(ctx: ReportContext) -> Section:
                 def stat(name, fn, scale=1.0):
                     if name not in ds:
                         return "—"
-                    v = _ok_values(ds, name, seas, **sel)
+                    v = ctx.ok_values(name, seas, **sel)
                     v = v[np.isfinite(v)]
                     return _num(fn(v) / scale) if v.size else "—"
 
@@ -686,12 +703,12 @@ SECTIONS: list[SectionBuilder] = [
 # interactive plots
 
 
-def _list(values) -> list:
-    """JSON-ready floats, 4 significant digits (None for NaN: a gap in the line)."""
-    out = []
-    for v in np.asarray(list(values), dtype=float).ravel():
-        out.append(float(f"{v:.4g}") if math.isfinite(v) else None)
-    return out
+def _list(values) -> dict:
+    """A plotly.js typed array (float32, base64): compact and written without a per-number
+    loop; NaN is a gap in a line."""
+    arr = np.asarray(list(values) if not isinstance(values, np.ndarray) else values,
+                     dtype="<f4").ravel()
+    return {"dtype": "f4", "bdata": base64.b64encode(arr.tobytes()).decode("ascii")}
 
 
 def _plot(div_id: str, traces: list[dict], layout: dict, tall: bool = False) -> str:
