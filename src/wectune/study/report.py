@@ -663,7 +663,7 @@ def _provenance_section(ctx: ReportContext) -> Section:
     if isinstance(rss, dict):
         rows.append(["radiation state space", f"order {rss.get('order')}, fit error "
                                               f"{_num(rss.get('fit_error'))}"])
-    versions = {**package_versions(), **(p.get("python_packages") or {})}
+    versions = p.get("python_packages") or package_versions()
     rows.append(["packages", ", ".join(f"{k} {v}" for k, v in sorted(versions.items()))])
     records = p.get("records") or []
     rec_rows = [["label", "spec", "sha256"]] + [
