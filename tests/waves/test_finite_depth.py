@@ -51,7 +51,16 @@ def test_finite_depth_changes_the_power_of_a_long_swell_only_at_shallow_sites():
     peak = np.array([0.52])
     ratio = group_velocity_m_s(peak, 20.0)[0] / (G / (2 * peak[0]))
     assert 1.10 < ratio < 1.20
-    assert 1.0 * deep < at_20 < ratio * deep
+    # the power ratio is the m-1-weighted mean of cg/cg_deep over the spectrum (cg_deep =
+    # g/2w): above 1, and the mean of the per-bin ratios of the record's own spectrum
+    from wectune.waves import spectrum
+
+    sp = spectrum(rec)
+    w = sp["omega"].values[1:]
+    weight = sp["wave_density"].values[1:] / w
+    per_bin = group_velocity_m_s(w, 20.0) / (G / (2 * w))
+    assert 1.0 * deep < at_20
+    assert at_20 / deep == pytest.approx(np.sum(per_bin * weight) / np.sum(weight), rel=1e-9)
     # Hs and the frequencies do not depend on depth
     s20 = sea_state_statistics(rec, water_depth_m=20.0)
     s_deep = sea_state_statistics(rec)
