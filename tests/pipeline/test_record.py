@@ -42,7 +42,7 @@ EXPECTED_UNITS = {
 #: Text variables: no units.
 TEXT_VARS = {"status", "record_key", "record_status", "record_reason", "record_source",
              "record_label", "record_station", "record_start_time", "record_quality",
-             "record_stamp", "estimator", "estimator_method", "estimator_information",
+             "record_stamp", "estimator", "estimator_method", "estimator_information", "estimator_uses",
              "controller", "constraint", "bound_status", "bound_set",
              "record"}
 

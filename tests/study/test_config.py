@@ -26,7 +26,8 @@ def test_default_reproduces_the_paper_axes():
     assert [(e.name, e.method) for e in cfg.estimators] == [
         ("EKF", "ekf"), ("FLL", "fll"), ("HHT", "hht"), ("const-we", "constant")]
     assert cfg.estimators[3].at == "omega_e"
-    assert cfg.controllers == ("passive", "reactive")
+    # the paper's laws, and the constraint-aware ones beside them
+    assert cfg.controllers == ("passive", "reactive", "passive-opt", "reactive-opt")
     assert [(k.name, k.fmax_N) for k in cfg.constraints] == [("unconstrained", None),
                                                              ("500kN", 5e5)]
     assert cfg.dt_s == 0.1

@@ -43,7 +43,8 @@ def test_reduced_study_layout(reduced):
     ds = xr.load_dataset(result.paths["results"])
     assert ds["cwr"].dims == DIMS
     assert ds.sizes["record"] == 2 and ds.sizes["estimator"] == 4
-    assert ds.sizes["controller"] == 2 and ds.sizes["constraint"] == 2
+    assert ds.sizes["controller"] == len(cfg.controllers) == 4
+    assert ds.sizes["constraint"] == 2
     assert list(ds["estimator_method"].values) == ["ekf", "fll", "hht", "constant"]
     for name in ("energy_absorbed_J", "mean_power_W", "p2a", "max_force_N", "max_excursion_m",
                  "reactive_energy_net_J", "reactive_energy_gross_J", "reactive_ratio"):
@@ -166,7 +167,7 @@ def test_cli_json_and_rerun_goes_to_a_new_folder(tmp_path, capsys):
     first = json.loads(capsys.readouterr().out)
     assert first["folder"] == str(out)
     combos = first["sea_states"]["two-wave"]["combinations"]
-    assert len(combos) == 16 and {"cwr", "energy_absorbed_J", "p2a", "omega_hat_mean"} <= set(
+    assert len(combos) == 4 * 4 * 2 and {"cwr", "energy_absorbed_J", "p2a", "omega_hat_mean"} <= set(
         combos[0])
     assert main(args) == 0
     captured = capsys.readouterr()

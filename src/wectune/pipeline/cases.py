@@ -100,6 +100,20 @@ class EstimatorSpec:
         return self.method == CONSTANT_METHOD
 
     @property
+    def causal(self) -> bool:
+        """True when the tuning at time t depends only on the past: a causal estimator
+        (:data:`CAUSAL_METHODS`) or a fixed frequency (``value_rad_s``); the offline HHT and
+        a constant tuning at a statistic of the whole record are not."""
+        if self.is_constant:
+            return self.value_rad_s is not None
+        return self.method in CAUSAL_METHODS
+
+    @property
+    def uses(self) -> str:
+        """``"past"`` for a causal tuning, ``"whole record"`` otherwise (:attr:`causal`)."""
+        return "past" if self.causal else "whole record"
+
+    @property
     def label(self) -> str:
         """The spec written as on the command line (``fll``, ``const:omega_e``, ``const:0.6``)."""
         if self.is_constant:

@@ -519,6 +519,101 @@ def _bound_section(ctx: ReportContext) -> Section | None:
                    text + _table(rows, 5))
 
 
+def _deploy_rows(ctx: ReportContext, k: str, seas: list[str]) -> list[dict]:
+    """Per estimator × controller at constraint ``k``: the figures of the deployment table."""
+    ds = ctx.ds
+    uses = ({str(e): str(u) for e, u in zip(ds["estimator"].values,
+                                            ds["estimator_uses"].values)}
+            if "estimator_uses" in ds.coords else {})
+    has_bound = "fraction_of_bound" in ds and "force" in [str(b) for b in
+                                                          ds["bound_set"].values]
+    limit = (ds["stroke_limit_m"].sel(constraint=k).values if "stroke_limit_m" in ds
+             else None)
+    rows = []
+    for e in (str(v) for v in ds["estimator"].values):
+        for c in (str(v) for v in ds["controller"].values):
+            sel = dict(estimator=e, controller=c, constraint=k)
+            cwr = ctx.ok_values("cwr", seas, **sel)
+            energy = ctx.ok_values("energy_absorbed_J", seas, **sel)
+            excursion = ctx.ok_values("max_excursion_m", seas, **sel)
+            beyond = ctx.ok_values("stroke_exceedance_fraction", seas, **sel)
+            ok = np.isfinite(cwr)
+            row = {"estimator": e, "controller": c, "uses": uses.get(e, "?"),
+                   "n_ok": int(ok.sum()), "cwr": float(np.mean(cwr[ok])) if ok.any()
+                   else math.nan, "energy": energy,
+                   "max_x": float(np.nanmax(excursion)) if ok.any() else math.nan,
+                   "n_beyond": int(np.sum(beyond[ok] > 0)),
+                   "stroke_m": float(np.nanmax(limit)) if limit is not None else math.nan,
+                   "fraction": math.nan}
+            if has_bound:
+                frac = ds["fraction_of_bound"].sel(record=seas, bound_set="force",
+                                                   **sel).values.astype(float)[ok]
+                frac = frac[np.isfinite(frac)]
+                row["fraction"] = float(frac.mean()) if frac.size else math.nan
+            rows.append(row)
+    return rows
+
+
+def _deploy_section(ctx: ReportContext) -> Section | None:
+    """Which controller to deploy under the force and stroke limits: every method side by
+    side, causal or not, against the paper's offline HHT and the constrained optimum."""
+    ds = ctx.ds
+    seas = ctx.view.seas or _sea_rows(ctx)
+    limited = [str(k) for k in ds["constraint"].values
+               if np.isfinite(float(ds["fmax_N"].sel(constraint=k)))] \
+        if "fmax_N" in ds.coords else []
+    if not limited or not seas:
+        return None
+    methods = _methods(ds)
+    offline_hht = next((e for e, m in methods.items() if m == "hht"), None)
+    body = ("<p class='small'>Every estimator × controller at each force limit, best mean CWR "
+            "first. <b>uses</b>: what the tuning at time t depends on — 'past' for a causal "
+            "method a device can run (EKF, FLL, online HHT, a fixed frequency), 'whole record' "
+            "for the paper's offline HHT and for constant tunings at a statistic of the whole "
+            "record. <b>× offline HHT RC</b>: absorbed energy over that of the paper's offline "
+            "HHT under its reactive law at the same limit, over the same records. <b>of "
+            "optimum</b>: mean P̄ / P̄ of the constrained optimum at the law's own force limit "
+            "(the paper's reactive law at 2 Fmax, every other law at Fmax); a strongly clipped "
+            "force can exceed the optimum over forces band-limited to the database grid, so "
+            "values near or above 1 mean 'at the optimum', not better. <b>beyond stroke</b>: "
+            "records on which |x| exceeded the stroke limit (default the draught) at some "
+            "time; linear hydrodynamics does not hold there, so such a method is not one to "
+            "deploy. The constraint-aware laws (passive-opt, reactive-opt, reactive-total, "
+            "reactive-soft) limit the total force at Fmax; docs/physics.md derives them.</p>")
+    for k in limited:
+        rows = _deploy_rows(ctx, k, seas)
+        reference = next((r for r in rows if r["estimator"] == offline_hht
+                          and r["controller"] == "reactive"), None)
+        table = [["method", "controller", "uses", "mean CWR", "× offline HHT RC",
+                  "of optimum", "largest |x| (m)", "beyond stroke"]]
+        rows.sort(key=lambda r: -np.nan_to_num(r["cwr"], nan=-np.inf))
+        for r in rows:
+            ratio = math.nan
+            if reference is not None:
+                both = np.isfinite(r["energy"]) & np.isfinite(reference["energy"])
+                if both.any():
+                    ratio = float(r["energy"][both].sum() / reference["energy"][both].sum())
+            r["ratio"] = ratio
+            table.append([r["estimator"], r["controller"], r["uses"], _num(r["cwr"]),
+                          _num(ratio), _num(r["fraction"]), _num(r["max_x"]),
+                          f"{r['n_beyond']} of {r['n_ok']}"])
+        deployable = [r for r in rows if r["uses"] == "past" and r["n_beyond"] == 0
+                      and r["n_ok"] == len(seas) and np.isfinite(r["cwr"])]
+        if deployable:
+            best = deployable[0]
+            verdict = (f"<p>At {_e(_constraint_label(ds, k))}: the best causal method that "
+                       f"keeps the stroke on every record is <b>{_e(best['estimator'])} with "
+                       f"{_e(best['controller'])}</b>, mean CWR {_num(best['cwr'])}, "
+                       f"{_num(best['ratio'])} × the energy of the paper's offline HHT under "
+                       f"reactive control, {_num(best['fraction'])} of the optimum.</p>")
+        else:
+            verdict = (f"<p>At {_e(_constraint_label(ds, k))}: no causal method keeps the "
+                       "stroke on every record.</p>")
+        body += verdict + _table(table, 3)
+    return Section("deploy", "Which controller to deploy: causal methods under the limits",
+                   body)
+
+
 def _causal_section(ctx: ReportContext) -> Section | None:
     """The causal penalty of each method run both with the known and the observed force."""
     from wectune.study.results import causal_pairs, table_causal_penalty
@@ -691,6 +786,7 @@ SECTIONS: list[SectionBuilder] = [
     _energy_section,
     _pto_section,
     _bound_section,
+    _deploy_section,
     _causal_section,
     _timeseries_section,
     _figures_section,
