@@ -148,3 +148,30 @@ def test_water_depth_sets_the_wave_power_of_every_record():
     assert float(b["wave_power_W_per_m"]) > float(a["wave_power_W_per_m"])
     np.testing.assert_array_equal(a["energy_absorbed_J"].values, b["energy_absorbed_J"].values)
     assert np.all(b["cwr"].values < a["cwr"].values)
+
+
+def test_with_tuned_adds_the_chosen_methods_once(tmp_path):
+    cfg = default_config()
+    result = {"chosen": [
+        {"method": "fll", "controller": "reactive-opt:amplitude_scale=0.7",
+         "name": "FLL-tuned", "params": {"gamma": 0.04}},
+        {"method": "fll", "controller": "passive", "name": "FLL-tuned",
+         "params": {"gamma": 0.04}},
+        {"method": "constant", "controller": "passive", "name": "fixed-0.6",
+         "params": {"value_rad_s": 0.6}}],
+        "split": {"train": ["a.raw"], "test": ["b.raw"]}}
+    tuned = cfg.with_tuned(result, "tune.json")
+    names = [e.name for e in tuned.estimators]
+    assert names == [e.name for e in cfg.estimators] + ["FLL-tuned", "fixed-0.6"]
+    assert tuned.estimators[-2].params == {"gamma": 0.04}
+    assert tuned.estimators[-1].value_rad_s == 0.6 and tuned.estimators[-1].causal
+    assert tuned.controllers == cfg.controllers + ("reactive-opt:amplitude_scale=0.7",)
+    assert tuned.tuned_from == {"source": "tune.json", "train": ["a.raw"], "test": ["b.raw"]}
+    # where the methods were tuned changes no number: the same cache key as without it
+    import dataclasses
+    assert tuned.content_hash() == dataclasses.replace(tuned, tuned_from=None).content_hash()
+    with pytest.raises(ConfigError, match="tune.json: not a wectune tune result"):
+        cfg.with_tuned({"held_out": []}, "tune.json")
+    with pytest.raises(ConfigError, match=r"tune.json: chosen\[0\]"):
+        cfg.with_tuned({"chosen": [{"method": "fll", "controller": "bang", "name": "x"}]},
+                       "tune.json")

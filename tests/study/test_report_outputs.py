@@ -198,3 +198,30 @@ def test_record_labels_do_not_overlap_with_48_records(synth_cfg):
     # and the report's tables carry the records as rows (no table grows with them sideways)
     html = render_report(ds, evaluate_claims(ds), {}, {"study_name": "x"})
     assert "Its seas are <b>the records given to the study</b>" in html
+
+
+def test_deploy_section_names_the_best_causal_method_that_keeps_the_stroke(synth_study):
+    """Constructed: FLL reactive absorbs most but leaves the stroke on one record; the
+    offline HHT is not causal; so the verdict is EKF reactive, with its energy ratio to the
+    offline HHT under reactive control over the same records."""
+    from wectune.study.report import _View
+
+    ds = synth_study.copy(deep=True)
+    ds["stroke_exceedance_fraction"][:] = 0.0
+    sel = dict(controller="reactive", constraint="500kN")
+    for name in ("energy_absorbed_J", "cwr"):
+        ds[name].loc[dict(estimator="FLL", **sel)] *= 3.0
+        ds[name].loc[dict(estimator="EKF", **sel)] *= 1.5
+    first = str(ds["record"].values[1])
+    ds["stroke_exceedance_fraction"].loc[dict(estimator="FLL", record=first, **sel)] = 0.1
+    assert list(ds["estimator_uses"].values) == ["past", "past", "whole record",
+                                                 "whole record"]
+    html = render_report(ds, evaluate_claims(ds), {}, {"study_name": "synthetic"})
+    assert "id='deploy'" in html
+    verdict = re.search(r"At 500kN: the best causal method that keeps the stroke on every "
+                        r"record is <b>(\S+) with (\S+)</b>, mean CWR [\d.]+, ([\d.]+) ×", html)
+    assert verdict and verdict.group(1, 2) == ("EKF", "reactive")
+    seas = _View(ds, "two-wave").seas
+    e = ds["energy_absorbed_J"].sel(record=seas, **sel)
+    expected = float(e.sel(estimator="EKF").sum() / e.sel(estimator="HHT").sum())
+    assert float(verdict.group(3)) == pytest.approx(expected, abs=5e-3)  # 3 significant digits

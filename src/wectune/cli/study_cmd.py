@@ -38,6 +38,10 @@ def _study(
                                   help="Show a progress bar on stderr."),
     hydro: Optional[Path] = typer.Option(None, "--hydro", help=HYDRO_HELP + " Overrides the "
                                          "configuration's database."),
+    tuned: Optional[Path] = typer.Option(
+        None, "--tuned", help="A `wectune tune --out` result: its chosen estimators and "
+                              "controllers run beside the configuration's, and the report "
+                              "says which records they were tuned on."),
 ) -> None:
     """Run the study: every sea state × estimator × controller × constraint, with results.nc,
     CSV tables, figures and a self-contained report.html."""
@@ -66,6 +70,8 @@ def _study(
         cfg = cfg.with_records(list(records))
     if hydro is not None:
         cfg = cfg.with_database(str(hydro.resolve()))
+    if tuned is not None:
+        cfg = cfg.with_tuned(_read_json(tuned), str(tuned))
     from wectune.study.study import run_study
 
     with stop_signals_interrupt():
@@ -105,6 +111,17 @@ def _split_inputs(inputs: list[str]) -> tuple[Path | None, list[str]]:
     if inputs and inputs[0].lower().endswith(".toml"):
         return Path(inputs[0]), list(inputs[1:])
     return None, list(inputs)
+
+
+def _read_json(path: Path) -> dict:
+    import json
+
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        fail(f"--tuned {path}: no such file")
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        fail(f"--tuned {path}: not a readable JSON tuning result ({exc})")
 
 
 def _read(path: Path) -> str:

@@ -118,6 +118,10 @@ class StudyConfig:
         The study's axes and outputs.
     source : str
         Where the configuration came from (file path or ``"default"``); not part of the hash.
+    tuned_from : dict or None
+        When estimators and controllers chosen by a tuning campaign were added
+        (:meth:`with_tuned`): the result file and its training and held-out records; not
+        part of the hash.
     """
 
     name: str
@@ -136,6 +140,7 @@ class StudyConfig:
     bound: BoundSpec | None = None
     stroke_limit_m: float | None = None
     characteristic_width_m: float | None = None
+    tuned_from: dict | None = None
 
     def to_dict(self) -> dict:
         """Plain-data form (JSON-able; ``fmax_N`` None for unconstrained)."""
@@ -148,6 +153,7 @@ class StudyConfig:
         data = self.to_dict()
         data.pop("outputs")
         data.pop("name")
+        data.pop("tuned_from")
         data["records"] = {"block_length_s": self.records.block_length_s}
         if data["characteristic_width_m"] is None:
             # the database's width is part of each result's identity (its context's)
@@ -174,6 +180,45 @@ class StudyConfig:
 
         return ContextSpec(None if self.database == SHIPPED_DATABASE else self.database,
                            self.radiation_rel_tol, self.characteristic_width_m)
+
+    def with_tuned(self, result: dict, source: str) -> "StudyConfig":
+        """Copy of this configuration with the estimators and controllers a tuning campaign
+        chose (``result``: the JSON of ``wectune tune --out``) added beside its own.
+
+        Raises
+        ------
+        ConfigError
+            Naming ``source``: not a tuning result, or a chosen entry that is not valid.
+        """
+        chosen = result.get("chosen") if isinstance(result, dict) else None
+        if not isinstance(chosen, list) or not all(isinstance(c, dict) for c in chosen):
+            raise ConfigError(f"{source}: not a wectune tune result (no 'chosen' list)")
+        estimators = list(self.estimators)
+        controllers = list(self.controllers)
+        names = {e.name for e in estimators}
+        for i, entry in enumerate(chosen):
+            where = f"{source}: chosen[{i}]"
+            try:
+                name, method = str(entry["name"]), str(entry["method"])
+                params = dict(entry.get("params") or {})
+                controller = parse_controller(str(entry["controller"]), where=where)
+                if method == "constant":
+                    spec = estimator_spec(method, name=name,
+                                          value_rad_s=float(params["value_rad_s"]), where=where)
+                else:
+                    spec = estimator_spec(method, name=name, params=params, where=where)
+            except (KeyError, TypeError, ValueError) as exc:
+                raise ConfigError(f"{where}: {getattr(exc, 'problem', exc)}") from None
+            if name not in names:
+                estimators.append(spec)
+                names.add(name)
+            if controller not in controllers:
+                controllers.append(controller)
+        split = result.get("split") or {}
+        tuned = {"source": source, "train": list(split.get("train") or []),
+                 "test": list(split.get("test") or [])}
+        return _replace(self, estimators=tuple(estimators), controllers=tuple(controllers),
+                        tuned_from=tuned)
 
     def with_database(self, database: str) -> "StudyConfig":
         """Copy of this configuration on another hydrodynamic database (a netCDF path)."""

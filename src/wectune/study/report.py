@@ -554,6 +554,34 @@ def _deploy_rows(ctx: ReportContext, k: str, seas: list[str]) -> list[dict]:
     return rows
 
 
+def _spec_path(spec: str) -> str:
+    import os
+
+    path, sep, options = str(spec).partition("#")
+    return os.path.realpath(path) + sep + options if os.path.exists(path) else str(spec)
+
+
+def _tuning_note(ctx: ReportContext, seas: list[str]) -> str:
+    """Which of the study's records the tuned methods were chosen on (``study --tuned``)."""
+    tuned = (ctx.provenance.get("configuration") or {}).get("tuned_from")
+    if not tuned:
+        return ""
+    train = {_spec_path(s) for s in tuned.get("train", [])}
+    sources = {str(s): _spec_path(str(src)) for s, src in
+               zip(ctx.ds["record"].values, ctx.ds["record_source"].values)}
+    seen = [s for s in seas if sources.get(s) in train]
+    text = (f"<p class='small'>The methods named '-tuned' (and 'fixed-…') were chosen by "
+            f"<code>wectune tune</code> ({_e(tuned.get('source', ''))}) on "
+            f"{len(train)} training records. ")
+    if seen:
+        text += (f"<b>{len(seen)} of this study's {len(seas)} records were among them</b>: on "
+                 "those, their figures are not a held-out score (the tune result holds the "
+                 "held-out ones).</p>")
+    else:
+        text += f"None of this study's {len(seas)} records was among them.</p>"
+    return text
+
+
 def _deploy_section(ctx: ReportContext) -> Section | None:
     """Which controller to deploy under the force and stroke limits: every method side by
     side, causal or not, against the paper's offline HHT and the constrained optimum."""
@@ -580,6 +608,7 @@ def _deploy_section(ctx: ReportContext) -> Section | None:
             "time; linear hydrodynamics does not hold there, so such a method is not one to "
             "deploy. The constraint-aware laws (passive-opt, reactive-opt, reactive-total, "
             "reactive-soft) limit the total force at Fmax; docs/physics.md derives them.</p>")
+    body += _tuning_note(ctx, seas)
     for k in limited:
         rows = _deploy_rows(ctx, k, seas)
         reference = next((r for r in rows if r["estimator"] == offline_hht
