@@ -58,3 +58,20 @@ def test_bad_output_path_refused_before_any_work(tmp_path, capsys, args, match):
     assert code == 2 and len(lines) == 1, err
     assert match.format(**fill) in lines[0]
     assert not (tmp_path / "missing").exists()
+
+
+@pytest.mark.parametrize("args, match", [
+    (["simulate", "regular:H=2,T=8", "--estimator", "fll", "--controller", "passive",
+      "--dt", "1e-7"], "dt_s must be at least 0.001 s"),
+    (["spectrum", "regular:H=2,T=8,duration=1e12"], "must be 16 … 1000000"),
+    (["spectrum", "regular:H=2,T=8,fs=1e9"], "must be 16 … 1000000"),
+    (["spectrum", "jonswap:Hs=2,Tp=8,duration=1e11"], "must be 16 … 1000000"),
+    (["simulate", "regular:H=2,T=8", "--estimator", "fll", "--controller", "passive",
+      "--water-depth", "0.001"], "not deeper than the body's draught 4 m"),
+    (["spectrum", "regular:H=2,H=3,T=8"], "H"),
+])
+def test_absurd_sizes_and_values_are_refused_before_allocating(capsys, args, match):
+    code = main(args)
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 2 and len(lines) == 1 and match in lines[0], err

@@ -56,6 +56,9 @@ CONSTANT_ALIASES = {"wp": "omega_p", "we": "omega_e", "w1": "omega_1",
 INFORMATION = ("known", "observed")
 #: Estimators whose output at t uses only their input up to t (they can run observed).
 CAUSAL_METHODS = ("ekf", "fll", "hht-online")
+#: Finest simulation step accepted, s: three orders of magnitude below the shortest wave
+#: period a buoy resolves and the body's natural period.
+MIN_DT_S = 1e-3
 #: Default estimates left out of the mean estimated frequency, s (the study's and the CLI's).
 DEFAULT_MEAN_AFTER_S = 60.0
 
@@ -448,8 +451,14 @@ class CaseSet:
             raise ParameterError(f"controllers repeat: {list(self.controllers)}")
         for c in self.controllers:
             parse_controller(c, where="controllers")
-        if not (math.isfinite(self.dt_s) and self.dt_s > 0):
-            raise ParameterError(f"dt_s must be positive, got {self.dt_s!r}")
+        if not (math.isfinite(self.dt_s) and MIN_DT_S <= self.dt_s):
+            raise ParameterError(f"dt_s must be at least {MIN_DT_S:g} s, got {self.dt_s!r} "
+                                 "(a finer step resolves nothing more of the body's motion and "
+                                 "costs memory in proportion)")
+        if self.water_depth_m is not None and not (math.isfinite(self.water_depth_m)
+                                                   and self.water_depth_m > 0):
+            raise ParameterError(f"water_depth_m must be a positive depth in m, got "
+                                 f"{self.water_depth_m!r}")
         if not (math.isfinite(self.mean_after_s) and self.mean_after_s >= 0):
             raise ParameterError(f"mean_after_s must be >= 0 s, got {self.mean_after_s!r}")
 

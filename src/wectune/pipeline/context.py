@@ -187,3 +187,22 @@ def context_of(db, *, database: str = "", radiation_rel_tol: float = DEFAULT_RAD
     return Context(db=db, rss=rss, database=database or str(getattr(db, "source", "")),
                    database_hash=db.content_hash(), radiation_rel_tol=float(radiation_rel_tol),
                    characteristic_width_m=width, characteristic_width_source=source)
+
+
+def check_water_depth(water_depth_m: float | None, db) -> None:
+    """Refuse a water depth the body does not fit in (at or below its draught, m): the wave
+    power at that depth describes no sea this body floats in.
+
+    Raises
+    ------
+    ParameterError
+        Naming the depth and the draught.
+    """
+    from wectune.errors import ParameterError
+
+    if water_depth_m is None:
+        return
+    draught = float(getattr(db, "draught_m", float("nan")))
+    if math.isfinite(draught) and water_depth_m <= draught:
+        raise ParameterError(f"water depth {water_depth_m:g} m is not deeper than the body's "
+                             f"draught {draught:g} m")

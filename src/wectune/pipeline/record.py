@@ -25,7 +25,7 @@ import xarray as xr
 
 from wectune.errors import DataError, ParameterError
 from wectune.pipeline.cases import CaseSet, EstimatorSpec
-from wectune.pipeline.context import Context
+from wectune.pipeline.context import Context, check_water_depth
 from wectune.pipeline.schema import (BOUND_VARS, ESTIMATE_STATS, N_CLAMPED_ESTIMATE,
                                      RECORD_VARS, SEA_STATE_STATS, SPECTRUM_OMEGA_RAD_S,
                                      run_metrics)
@@ -279,6 +279,7 @@ def run_record(record, cases: CaseSet, context: Context, *, label: str | None = 
     from wectune.sim import prepare_force, simulate, simulate_many
 
     db, rss = context.db, context.rss
+    check_water_depth(cases.water_depth_m, db)
     label = label or default_label(record.source)
     # one Welch estimate for the statistics and the figures
     sp, stats = record_statistics(record, context, water_depth_m=cases.water_depth_m)

@@ -255,6 +255,9 @@ def run_study(cfg: StudyConfig, out: str | os.PathLike, *, jobs: int | None = No
     ctx_spec = cfg.context_spec
     ctx = ctx_spec.load()
     cases = cfg.cases
+    from wectune.pipeline.context import check_water_depth
+
+    check_water_depth(cases.water_depth_m, ctx.db)
     ckey = configuration_key(cases, ctx)
     work = [Job(RecordTask(spec=s, label=l, detail=l in detail), cases, ctx_spec, ckey)
             for s, l in zip(specs, labels)]

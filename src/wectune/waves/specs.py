@@ -81,10 +81,15 @@ def _regular(spec: str) -> SeaRecord:
     if unknown:
         raise ConfigError(f"record {spec!r}: unknown key(s) {', '.join(sorted(unknown))}; "
                           "expected H, T, duration, fs")
+    duration = _number(options, "duration", spec, DEFAULT_DURATION_S)
+    fs = _number(options, "fs", spec, DEFAULT_FS_HZ)
+    n = duration * fs
+    if not 16 <= n <= MAX_GENERATED_SAMPLES:
+        raise ConfigError(f"record {spec!r}: duration={duration:g} s at fs={fs:g} Hz gives "
+                          f"{n:.0f} samples; must be 16 … {MAX_GENERATED_SAMPLES}")
     try:
         return regular_wave(_number(options, "H", spec), _number(options, "T", spec),
-                            duration_s=_number(options, "duration", spec, DEFAULT_DURATION_S),
-                            fs_hz=_number(options, "fs", spec, DEFAULT_FS_HZ))
+                            duration_s=duration, fs_hz=fs)
     except ValueError as exc:  # ParameterError is a ValueError
         raise ConfigError(f"record {spec!r}: {exc}") from None
 
