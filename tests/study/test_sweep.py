@@ -181,7 +181,7 @@ def test_hebrides_sweep_equals_serial_study_runner(reference, cfg, hebrides_spec
     summary = summarize_store(store)
     assert (summary["records_done"], summary["records_failed"]) == (48, 0)
     combos = summary["groups"][0]["combinations"]
-    assert len(combos) == 16
+    assert len(combos) == len(cfg.estimators) * len(cfg.controllers) * len(cfg.constraints)
     pc = [c for c in combos if c["controller"] == "passive"]
     ok = ds["status"] == "ok"
     expect = float(ds["cwr"].sel(estimator="EKF", controller="passive",
@@ -326,7 +326,7 @@ def test_bad_record_is_stored_with_reason(tmp_path, hebrides_specs):
     assert open_sweep(store).sizes["record"] == 5      # the old failure is kept, not rewritten
 
 
-def test_study_report_from_sweep_store(tmp_path, reference):
+def test_study_report_from_sweep_store(tmp_path, reference, cfg):
     ref_store, _ = reference
     out = subprocess.run([PYTHON, "-m", "wectune", "sweep", "--store", str(ref_store),
                           "--report", str(tmp_path / "rep"), "--json"],
@@ -335,7 +335,8 @@ def test_study_report_from_sweep_store(tmp_path, reference):
     paths = json.loads(out.stdout)
     html = Path(paths["report"]).read_text()
     assert "id='claims'" in html and "48 sea states" in html
-    assert Path(paths["tables"]["metrics.csv"]).read_text().count("\n") == 1 + 48 * 16
+    n_cases = len(cfg.estimators) * len(cfg.controllers) * len(cfg.constraints)
+    assert Path(paths["tables"]["metrics.csv"]).read_text().count("\n") == 1 + 48 * n_cases
     assert paths["figures"] and all(Path(p).is_file() for p in paths["figures"].values())
     # a year's report can be cut to its first records in time order
     out = subprocess.run([PYTHON, "-m", "wectune", "sweep", "--store", str(ref_store),

@@ -25,7 +25,12 @@ CWR = ("1", "capture width ratio: mean absorbed power / (characteristic width x 
 
 #: Per-sea-state statistics carried by every record's dataset (name -> units, description).
 SEA_STATE_STATS = {
-    "Hs_m": ("m", "significant wave height Hs = 4 sqrt(m0)"),
+    "Hs_m": ("m", "significant wave height Hs = Hm0 = 4 sqrt(m0) (IEC TS 62600-101)"),
+    "Hm0_m": ("m", "spectral significant wave height 4 sqrt(m0) (IEC TS 62600-101)"),
+    "Te_s": ("s", "energy period m-1/m0 (IEC TS 62600-101)"),
+    "Tp_s": ("s", "peak period 1/fp of the largest spectral bin"),
+    "Tm01_s": ("s", "mean period m0/m1"),
+    "spectral_width": ("1", "spectral width sqrt(m0 m-2 / m-1^2 - 1)"),
     "omega_p": ("rad/s", "peak frequency of the wave spectrum"),
     "omega_e": ("rad/s", "energy frequency m0/m-1 of the wave spectrum"),
     "omega_1": ("rad/s", "mean centroid frequency m1/m0 of the wave spectrum"),
