@@ -344,7 +344,7 @@ def test_study_report_from_sweep_store(tmp_path, reference, cfg):
                          capture_output=True, text=True, env=_env(), timeout=300)
     assert out.returncode == 0, out.stderr
     metrics = Path(json.loads(out.stdout)["tables"]["metrics.csv"]).read_text()
-    assert metrics.count("\n") == 1 + 5 * 16
+    assert metrics.count("\n") == 1 + 5 * n_cases
     assert "00h00Z" in metrics and "02h00Z" in metrics and "02h30Z" not in metrics
     bad = subprocess.run([PYTHON, "-m", "wectune", "sweep", "--store", str(ref_store),
                           "--report", str(tmp_path / "rep0"), "--max-records", "0"],
