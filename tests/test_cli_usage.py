@@ -75,3 +75,26 @@ def test_absurd_sizes_and_values_are_refused_before_allocating(capsys, args, mat
     err = capsys.readouterr().err
     lines = [line for line in err.splitlines() if line.strip()]
     assert code == 2 and len(lines) == 1 and match in lines[0], err
+
+
+def test_a_python_warning_is_one_line_on_stderr(capsys):
+    import warnings
+
+    import typer
+
+    from wectune.cli._common import run_app
+
+    app = typer.Typer()
+
+    @app.command()
+    def noisy() -> None:
+        warnings.warn("first line\n  second line", RuntimeWarning, stacklevel=1)
+
+    @app.command()
+    def other() -> None:
+        pass
+
+    assert run_app(app, ["noisy"]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert err == ["wectune: warning: RuntimeWarning: first line second line"]
+    assert warnings.showwarning.__name__ != "_one_line_warning"   # restored afterwards

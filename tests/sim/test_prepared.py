@@ -141,3 +141,17 @@ def test_discretisation_from_the_disk_cache_is_bit_identical(db, rss, tmp_path, 
             (b.dt_s, b.inertia_kg, b.stiffness_N_per_m)
     discretise_cached(*args[:3], 0.05)  # another step: another entry
     assert len(list((tmp_path / "discrete").glob("*.npz"))) == 2
+
+
+def test_a_simulation_larger_than_the_available_memory_is_refused(monkeypatch):
+    """Checked before anything is allocated: a ParameterError naming the step and the need."""
+    from wectune import resources
+    from wectune.errors import ParameterError
+    from wectune.sim import prepare_force
+
+    fe = np.sin(np.linspace(0, 100, 2304)) * 1e5
+    monkeypatch.setattr(resources, "available_memory_bytes", lambda: 10_000)
+    with pytest.raises(ParameterError, match=r"needs about .* GiB; .* are available"):
+        prepare_force(fe, dt_s=0.1)
+    monkeypatch.setattr(resources, "available_memory_bytes", lambda: None)
+    assert prepare_force(fe, dt_s=0.1).n_sim == 2304

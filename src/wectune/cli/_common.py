@@ -7,6 +7,7 @@ import math
 import os
 import signal
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -114,6 +115,12 @@ def _usage_line(exc) -> str:
     return f"wectune: error: {where}: {message} (see '{where} --help')"
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A Python warning as one line on stderr (not the two-line source excerpt)."""
+    text = " ".join(str(message).split())
+    (file or sys.stderr).write(f"wectune: warning: {category.__name__}: {text}\n")
+
+
 def run_app(app: typer.Typer, argv: list[str]) -> int:
     """Run the Typer app, mapping user errors to exit code 2 without a traceback.
 
@@ -122,6 +129,8 @@ def run_app(app: typer.Typer, argv: list[str]) -> int:
     given without arguments prints its help (exit 2); Ctrl-C and SIGTERM exit with 130.
     """
     click_exception = _click_exception()
+    previous_showwarning = warnings.showwarning
+    warnings.showwarning = _one_line_warning
     try:
         code = app(args=argv, prog_name="wectune", standalone_mode=False)
     except SystemExit as exc:
@@ -142,6 +151,8 @@ def run_app(app: typer.Typer, argv: list[str]) -> int:
     except typer.Abort:
         typer.echo("wectune: aborted", err=True)
         return 1
+    finally:
+        warnings.showwarning = previous_showwarning
     if code == 130:
         typer.echo("wectune: interrupted", err=True)
     return code if isinstance(code, int) else 0

@@ -164,8 +164,27 @@ def prepare_force(fe, dt_s: float = DEFAULT_DT_S) -> PreparedForce:
     return _prepare(values, dt_in, t0, float(dt_s))
 
 
+#: Bytes a simulation needs per simulation sample, at most: the upsampled force and its
+#: spectrum, the time and hold arrays, and the time series a run may keep (position, velocity,
+#: PTO force, energies), with headroom for the FFT's work arrays.
+BYTES_PER_SIM_SAMPLE = 256
+
+
+def _check_memory(n_sim: int, dt_s: float, duration_s: float) -> None:
+    from wectune.resources import available_memory_bytes
+
+    need = n_sim * BYTES_PER_SIM_SAMPLE
+    have = available_memory_bytes()
+    if have is not None and need > have:
+        raise ParameterError(
+            f"a simulation of {duration_s:g} s at a step of {dt_s:g} s ({n_sim} steps) needs "
+            f"about {need / 2**30:.1f} GiB; {have / 2**30:.1f} GiB are available: use a "
+            "larger step or a shorter record")
+
+
 def _prepare(values: np.ndarray, dt_in: float, t0: float, dt_requested: float) -> PreparedForce:
     dt, factor = simulation_step(dt_in, dt_requested)
+    _check_memory((values.size - 1) * factor + 1, dt, values.size * dt_in)
     t_in = t0 + dt_in * np.arange(values.size)
     fe_sim = upsample_band_limited(values, factor)
     t_sim = t0 + dt * np.arange(fe_sim.size)
