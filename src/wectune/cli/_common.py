@@ -39,6 +39,14 @@ def check_positive(option: str, value: float | None) -> None:
         raise ParameterError(f"{option} must be positive and finite, got {value!r}")
 
 
+def absolute_record(record: str) -> str:
+    """A record argument with its file made absolute (workers may run elsewhere)."""
+    path, sep, options = record.rpartition("#") if "#" in record else (record, "", "")
+    if Path(path).exists():
+        return str(Path(path).resolve()) + sep + options
+    return record
+
+
 def _nearest_existing(path: Path) -> Path:
     path = path.absolute()
     while not path.exists() and path != path.parent:
@@ -97,9 +105,14 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+def json_text(payload: dict) -> str:
+    """``payload`` as JSON text (numpy scalars converted, NaN/inf as null), newline-ended."""
+    return json.dumps(_jsonable(payload), indent=2) + "\n"
+
+
 def print_json(payload: dict) -> None:
-    """Print ``payload`` as JSON on stdout (numpy scalars converted, NaN/inf as null)."""
-    sys.stdout.write(json.dumps(_jsonable(payload), indent=2) + "\n")
+    """Print ``payload`` as JSON on stdout (:func:`json_text`)."""
+    sys.stdout.write(json_text(payload))
 
 
 def _click_exception() -> type:

@@ -12,7 +12,8 @@ from typing import Optional
 
 import typer
 
-from wectune.cli._common import HYDRO_HELP, fail, print_json, stop_signals_interrupt
+from wectune.cli._common import (HYDRO_HELP, absolute_record, fail, print_json,
+                                 stop_signals_interrupt)
 
 _HELP = ("Run every record (x estimator parameter grid point) on a Dask cluster into a Zarr "
          "store; resumable: a re-run does only what the store does not hold yet.\n\n"
@@ -31,16 +32,8 @@ def _config_and_specs(inputs: list[str]):
         fail(f"give at most one configuration file, got {', '.join(configs)}")
     cfg = load_config(configs[0]) if configs else default_config()
     if records:
-        cfg = cfg.with_records([_absolute(r) for r in records])
+        cfg = cfg.with_records([absolute_record(r) for r in records])
     return cfg, resolve_records(cfg)
-
-
-def _absolute(record: str) -> str:
-    """A record argument with its file made absolute (workers may run elsewhere)."""
-    path, sep, options = record.rpartition("#") if "#" in record else (record, "", "")
-    if Path(path).exists():
-        return str(Path(path).resolve()) + sep + options
-    return record
 
 
 def _fmt(value, digits: int = 3) -> str:

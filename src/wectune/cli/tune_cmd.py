@@ -7,8 +7,9 @@ from typing import Optional
 
 import typer
 
-from wectune.cli._common import (HYDRO_HELP, check_output_file, check_output_folder, fail,
-                                 print_json, stop_signals_interrupt)
+from wectune.cli._common import (HYDRO_HELP, absolute_record, check_output_file,
+                                 check_output_folder, fail, json_text, print_json,
+                                 stop_signals_interrupt)
 
 _HELP = (
     "Tuning campaign: estimator settings chosen on training records, judged with the paper's "
@@ -33,14 +34,12 @@ def _records(inputs: list[str], config: Optional[Path], hydro: Optional[Path]):
     from wectune.study.config import default_config, load_config
     from wectune.study.study import resolve_records
 
-    from wectune.cli.sweep_cmd import _absolute
-
     cfg = load_config(config) if config is not None else default_config()
     if hydro is not None:
         cfg = cfg.with_database(str(hydro.resolve()))
     if not inputs:
         return cfg, []
-    return cfg, resolve_records(cfg.with_records([_absolute(r) for r in inputs]))
+    return cfg, resolve_records(cfg.with_records([absolute_record(r) for r in inputs]))
 
 
 def _fmt(value, digits: int = 3) -> str:
@@ -143,8 +142,8 @@ def register(app: typer.Typer) -> None:
         from wectune.io import write_text_atomic
         from wectune.pipeline.cases import parse_controller
         from wectune.pipeline.executors import DaskExecutor
-        from wectune.tuning import (TuneSpec, default_candidates, load_grid, result_json,
-                                    run_tuning, split_records)
+        from wectune.tuning import (TuneSpec, default_candidates, load_grid, run_tuning,
+                                    split_records)
         from wectune.tuning.campaign import DEFAULT_CONTROLLERS
 
         if workers < 1:
@@ -173,5 +172,5 @@ def register(app: typer.Typer) -> None:
         if store is None:
             result["store"] = None
         if out is not None:
-            write_text_atomic(out, result_json(result) + "\n")
+            write_text_atomic(out, json_text(result))
         print_json(result) if as_json else _print_result(result)

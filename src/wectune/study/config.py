@@ -616,6 +616,21 @@ def config_to_json(cfg: StudyConfig) -> str:
 # parameter grids of a sweep
 
 
+def grid_axis(origin, key: str, values) -> list:
+    """The values of one parameter of a grid: a non-empty array without repeats.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``origin`` and ``key``.
+    """
+    if not isinstance(values, list) or not values:
+        raise ConfigError(f"{origin}: key '{key}': must be a non-empty array of values")
+    if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
+        raise ConfigError(f"{origin}: key '{key}': values repeat ({values!r})")
+    return values
+
+
 def load_param_grid(path: str | Path, cfg: StudyConfig) -> list[dict[str, dict[str, Any]]]:
     """Read a parameter grid (TOML) and return its points, crossed in full.
 
@@ -654,12 +669,7 @@ def load_param_grid(path: str | Path, cfg: StudyConfig) -> list[dict[str, dict[s
             raise ConfigError(f"{path}: key '{est_name}': must be a table of parameter = "
                               "[values]")
         for param, values in table.items():
-            key = f"{est_name}.{param}"
-            if not isinstance(values, list) or not values:
-                raise ConfigError(f"{path}: key '{key}': must be a non-empty array of values")
-            if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
-                raise ConfigError(f"{path}: key '{key}': values repeat ({values!r})")
-            axes.append((est_name, param, values))
+            axes.append((est_name, param, grid_axis(path, f"{est_name}.{param}", values)))
     if not axes:
         raise ConfigError(f"{path}: the parameter grid is empty")
     points = []

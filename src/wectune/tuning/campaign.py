@@ -31,7 +31,6 @@ no held-out record is ever run under a training configuration.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -129,18 +128,20 @@ def _ok_records(ds) -> np.ndarray:
     return np.flatnonzero(np.asarray(ds["record_status"].values) == "ok")
 
 
-def _case_values(ds, name: str, controller: str, metric: str, records) -> np.ndarray:
-    sel = ds[metric].isel(record=records).sel(estimator=name, controller=controller)
+def _case(ds, name: str, controller: str, variable: str, records) -> np.ndarray:
+    """``variable`` of one case (the campaign's one constraint) over ``records``."""
+    sel = ds[variable].isel(record=records).sel(estimator=name, controller=controller)
     if "constraint" in sel.dims:
         sel = sel.isel(constraint=0)
-    return np.asarray(sel.values, dtype=float)
+    return np.ravel(sel.values)
+
+
+def _case_values(ds, name: str, controller: str, metric: str, records) -> np.ndarray:
+    return _case(ds, name, controller, metric, records).astype(float)
 
 
 def _case_status(ds, name: str, controller: str, records) -> np.ndarray:
-    sel = ds["status"].isel(record=records).sel(estimator=name, controller=controller)
-    if "constraint" in sel.dims:
-        sel = sel.isel(constraint=0)
-    return np.asarray([str(v) for v in np.ravel(sel.values)])
+    return np.asarray([str(v) for v in _case(ds, name, controller, "status", records)])
 
 
 def score_candidate(ds, name: str, controller: str, spec: TuneSpec, xmax_m: float) -> dict:
@@ -261,12 +262,9 @@ def evaluate_held_out(ds, name: str, controller: str) -> dict:
         out[f"{metric}_max"] = float(np.max(values)) if values.size else math.nan
     if "fraction_of_bound" in ds:
         for bset in ds["bound_set"].values:
-            frac = ds["fraction_of_bound"].isel(record=records).sel(
-                estimator=name, controller=controller, bound_set=bset)
-            if "constraint" in frac.dims:
-                frac = frac.isel(constraint=0)
             key = "fraction_of_bound_" + str(bset).replace("+", "_")
-            values = np.asarray(frac.values, dtype=float)[ran]
+            values = _case_values(ds.sel(bound_set=bset), name, controller,
+                                  "fraction_of_bound", records)[ran]
             out[key + "_mean"] = _mean(values)
             finite = values[np.isfinite(values)]
             # above 1: the run beat the optimum over forces band-limited to the database
@@ -410,18 +408,3 @@ def run_tuning(cfg, split: RecordSplit, candidates: list[Candidate], spec: TuneS
         "target_reached": bool(ratio >= TARGET_RATIO),
     })
     return result
-
-
-def result_json(result: dict) -> str:
-    """``result`` as JSON text (NaN as null)."""
-    def clean(v):
-        if isinstance(v, dict):
-            return {str(k): clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        if isinstance(v, (np.floating, float)):
-            return float(v) if math.isfinite(v) else None
-        if isinstance(v, np.integer):
-            return int(v)
-        return v
-    return json.dumps(clean(result), indent=2, sort_keys=False)

@@ -30,6 +30,7 @@ from pathlib import Path
 from wectune.errors import ConfigError
 from wectune.pipeline.cases import (CAUSAL_METHODS, CONSTANT_METHOD, ESTIMATION_METHODS,
                                     CaseError, EstimatorSpec, estimator_spec)
+from wectune.study.config import grid_axis
 
 #: Candidates tried without ``--grid`` (method -> parameter -> values): each estimator's
 #: defaults and values a factor of 2-10 either side on its most sensitive parameters, and
@@ -111,12 +112,7 @@ def candidates_from_grid(grid: dict[str, dict[str, list]], origin: str = "grid"
                               f"value_rad_s = [rad/s, ...], got {', '.join(table)}")
         axes = []
         for param, values in table.items():
-            key = f"{method_name}.{param}"
-            if not isinstance(values, list) or not values:
-                raise ConfigError(f"{origin}: key '{key}': must be a non-empty array of values")
-            if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
-                raise ConfigError(f"{origin}: key '{key}': values repeat ({values!r})")
-            axes.append((param, values))
+            axes.append((param, grid_axis(origin, f"{method_name}.{param}", values)))
         for combo in itertools.product(*(v for _, v in axes)):
             params = {p: value for (p, _), value in zip(axes, combo)}
             candidate = Candidate(method, params)

@@ -136,13 +136,7 @@ def _sea_options(kind: str, text: str, spec: str) -> dict:
                 raise bad
             out[key] = value.lower()
         elif key == "seed":
-            try:
-                number = int(value)
-            except ValueError:
-                raise bad from None
-            if number < 0:
-                raise bad
-            out[key] = number
+            out[key] = _whole_number(value, bad)
         else:
             number = _number(options, key, spec, error=ParameterError)
             if not number > 0 or (key == "gamma" and number < 1):
@@ -259,6 +253,17 @@ FILE_OPTIONS = {
 _UNITS = ("m", "cm", "mm")
 
 
+def _whole_number(value: str, bad: Exception) -> int:
+    """``value`` as an integer >= 0, else ``bad`` raised."""
+    try:
+        number = int(value)
+    except ValueError:
+        raise bad from None
+    if number < 0:
+        raise bad
+    return number
+
+
 def split_spec(spec: str) -> tuple[str, dict[str, str]]:
     """Split ``path#k=v,...`` into the path and its options (no ``#``: no options)."""
     path, sep, frag = spec.rpartition("#")
@@ -284,13 +289,7 @@ def parse_file_options(spec: str) -> tuple[str, dict]:
                               f"{', '.join(FILE_OPTIONS)})")
         bad = ConfigError(f"record {spec!r}: {key}={value!r}: must be {FILE_OPTIONS[key]}")
         if key == "block":
-            try:
-                number = int(value)
-            except ValueError:
-                raise bad from None
-            if number < 0:
-                raise bad
-            out[key] = number
+            out[key] = _whole_number(value, bad)
         elif key in ("block_s", "fs"):
             try:
                 number = float(value)
