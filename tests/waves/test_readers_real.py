@@ -174,3 +174,12 @@ def test_spotter_and_plain_csv(real_waves_dir):
     rec = load_record(f"{real_waves_dir}/cdip-raw-examples/station134.csv#fs=1.28")
     assert sea_state_statistics(rec)["Hs_m"] == pytest.approx(1.20, rel=0.02)
     assert rec.quality.of_kind("assumption")
+
+
+def test_block_specs_name_the_blocks_list_records_names(real_waves_dir):
+    """The quick listing (no statistics) gives exactly list_records' specs and start times,
+    on every real file."""
+    from wectune.waves.readers import block_specs, list_records
+
+    rows = [r for r in list_records(real_waves_dir) if r.get("spec")]
+    assert block_specs(real_waves_dir) == [(r["spec"], r.get("start_time")) for r in rows]

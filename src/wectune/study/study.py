@@ -81,16 +81,15 @@ def _looks_like_record(path: Path) -> bool:
 
 
 def _file_blocks(path: Path, block_length_s: float) -> list[str]:
-    """Specs of the blocks of one file (``path#block=N``), from the waves stage's listing.
+    """Specs of the blocks of one file (``path#block=N``), as the waves stage lists them.
 
     Blocks that quality control refuses are kept: loading them fails with the reason, and the
     study reports them as skipped instead of leaving them out silently. A trailing piece
     shorter than a block has no spec and is not a record.
     """
-    from wectune.waves import list_records
+    from wectune.waves.readers import block_specs
 
-    return [row["spec"] for row in list_records(str(path), block_s=block_length_s)
-            if row.get("spec")]
+    return [spec for spec, _ in block_specs(str(path), block_s=block_length_s)]
 
 
 def resolve_records(cfg: StudyConfig) -> list[str]:

@@ -57,6 +57,27 @@ def _file_of(spec: str) -> str:
     return spec.split("#", 1)[0]
 
 
+def _start_times(specs: list[str]) -> dict[str, np.datetime64 | None]:
+    """Start time of each spec: each file's blocks listed once (no record read twice);
+    a spec the listing does not name (a builtin, other options) is loaded."""
+    from pathlib import Path
+
+    from wectune.waves import load_record
+    from wectune.waves.readers import block_specs
+
+    listed: dict[str, str | None] = {}
+    for file in dict.fromkeys(_file_of(s) for s in specs):
+        if Path(file).is_file():
+            listed.update(block_specs(file))
+    out = {}
+    for spec in specs:
+        if spec in listed and listed[spec] is not None:
+            out[spec] = np.datetime64(listed[spec])
+        else:
+            out[spec] = load_record(spec).start_time
+    return out
+
+
 def _check_sides(train: list[str], test: list[str]) -> None:
     if not train:
         raise ConfigError("tune: no training records (the split leaves every record held out)")
@@ -110,10 +131,7 @@ def split_records(specs: list[str], *, how: str = "time", train_fraction: float 
                           f"{train_fraction!r}")
     if how == "time":
         if start_time is None:
-            from wectune.waves import load_record
-
-            def start_time(spec):
-                return load_record(spec).start_time
+            start_time = _start_times(specs).get
         times = []
         for spec in specs:
             t = start_time(spec)

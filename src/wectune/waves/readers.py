@@ -928,6 +928,32 @@ def data_files(path) -> list[Path]:
     return [p]
 
 
+def _block_labels(f: Path, raw: RawSeries, bounds: list[tuple[int, int]]) -> list[str]:
+    """The record spec of each block of a file: the file itself when it is one block."""
+    if len(bounds) == 1 and bounds[0] == (0, raw.n):
+        return [str(f)]
+    return [f"{f}#block={i}" for i in range(len(bounds))]
+
+
+def block_specs(path, block_s: float = DEFAULT_BLOCK_S, qc: QCSettings = DEFAULT_QC
+                ) -> list[tuple[str, str | None]]:
+    """``(spec, start_time)`` of every block of a file or folder, as :func:`list_records`
+    names them, each file read once and no block's statistics computed (the records a study
+    or a sweep runs; ISO start time or None). An unreadable file is its own path, whose
+    loading then says why."""
+    out: list[tuple[str, str | None]] = []
+    for f in data_files(path):
+        try:
+            raw = read_series(f)
+            bounds = file_blocks(raw, block_s, qc)
+        except (DataError, ConfigError):
+            out.append((str(f), None))
+            continue
+        out.extend((label, _start_of(raw, a))
+                   for label, (a, _) in zip(_block_labels(f, raw, bounds), bounds))
+    return out
+
+
 def list_records(path, block_s: float = DEFAULT_BLOCK_S, qc: QCSettings = DEFAULT_QC
                  ) -> list[dict]:
     """Describe what a file or folder (with its sub-folders) holds: one row per block
@@ -956,13 +982,13 @@ def list_records(path, block_s: float = DEFAULT_BLOCK_S, qc: QCSettings = DEFAUL
             rows.append({"spec": str(f), "file": str(f), "block": None, "usable": False,
                          "n_file_samples": 0, "reason": str(exc)})
             continue
-        single = len(bounds) == 1 and bounds[0] == (0, raw.n)
+        labels = _block_labels(f, raw, bounds)
         invalid_all = invalid_mask(raw, qc)
         from_file = raw.from_file
         covered = np.zeros(raw.n, dtype=bool)
-        for i, (a, b) in enumerate(bounds):
+        single = len(bounds) == 1 and bounds[0] == (0, raw.n)
+        for i, ((a, b), label) in enumerate(zip(bounds, labels)):
             covered[a:b] = True
-            label = str(f) if single else f"{f}#block={i}"
             gaps = [(y - x) for x, y in runs(invalid_all[a:b])]
             row = {"spec": label, "file": str(f), "block": None if single else i,
                    "start_time": _start_of(raw, a), "duration_s": (b - a) / raw.fs_hz,
